@@ -1,0 +1,149 @@
+"""The paper's state and reward (Eqs. timefactor, state, reward) and the one-step reward estimator.
+
+Each equation is computed here and only here. The environment's reward and SR2L's one-step
+estimate both call :func:`transition_reward`, so the estimator cannot drift from the env.
+
+Conventions (SPEC section 2, and the choices the paper leaves open):
+
+* The pursuers of Eq. (reward) are the ``m`` the evader senses (centre within ``R_e``) when it
+  chooses its action, at step ``t``; ``V_p^i`` and ``theta_i`` come from the velocity it sensed.
+  Their weights ``W_i = 1 - d_i^{t+1} / R_e`` use the distance after the move, floored at 0.
+* ``d_b`` is the signed distance to the boundary (positive inside), so crossing it still counts
+  as progress; ``t_f`` is taken at the step's end time ``t + 1``.
+* The paper's expression is a regret (0 for the best move); ``sign = -1`` (default) returns its
+  negative, matching the negative rewards the paper reports.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import math
+
+import numpy as np
+from numba import njit
+
+from cep.pursuers import min_distance_during_step
+from cep.sensors import Boundary
+from cep.world import evader_velocity
+
+
+@dataclass(frozen=True)
+class RewardParams:
+    """The constants of Eq. (reward): speeds, ranges, the horizon, and the optional terminal terms."""
+
+    evader_max_speed: float
+    evader_sensing_radius: float
+    dt: float
+    t_max: int
+    sign: float = -1.0
+    escape_bonus: float = 0.0
+    capture_penalty: float = 0.0
+    capture_radius: float = 1.0
+
+
+class Sensed(NamedTuple):
+    """What the evader senses at step ``t``: itself, the pursuers within ``R_e`` and the boundary."""
+
+    t: int
+    evader_position: np.ndarray  # (2,)
+    pursuer_positions: np.ndarray  # (k, 2), only those within R_e
+    pursuer_velocities: np.ndarray  # (k, 2)
+    boundary_distance: float  # signed d_b, positive inside
+    nearest_boundary_point: np.ndarray  # (2,)
+
+
+@njit(cache=True)
+def time_factor(t: float, t_max: float) -> float:
+    """Eq. (timefactor): t_f = (1 - t / t_max) / 2."""
+    return (1.0 - t / t_max) / 2.0
+
+
+@njit(cache=True)
+def lidar_levels(ranges: np.ndarray, max_range: float, k_s: float) -> np.ndarray:
+    """D_l = K_s * z_i / R_e (paper Section IV-B)."""
+    return k_s * ranges / max_range
+
+
+@njit(cache=True)
+def boundary_levels(ranges: np.ndarray, max_boundary_distance: float, k_s: float) -> np.ndarray:
+    """D_b = K_s * (1 - b_i / R_b), clipped to [0, K_s] (b_i > R_b is possible away from the start)."""
+    return k_s * np.minimum(np.maximum(1.0 - ranges / max_boundary_distance, 0.0), 1.0)
+
+
+@njit(cache=True)
+def state(d_l: np.ndarray, d_b: np.ndarray, t_f: float, w_l: float, w_b: float) -> np.ndarray:
+    """Eq. (state): s = t_f * (W_l * D_l + W_b * D_b) / (W_l + W_b)."""
+    return t_f * (w_l * d_l + w_b * d_b) / (w_l + w_b)
+
+
+@njit(cache=True)
+def pursuer_weight(distance: float, max_range: float) -> float:
+    """W_i = 1 - d_i / R_e, floored at 0 for a pursuer that left the range during the step."""
+    return max(1.0 - distance / max_range, 0.0)
+
+
+@njit(cache=True)
+def max_relative_speed(evader_max_speed: float, evader_x: float, evader_y: float, pursuer_x: float,
+                       pursuer_y: float, pursuer_vx: float, pursuer_vy: float) -> float:
+    """V_rel^max = Ve_max - V_p^i cos(theta_i), theta_i between the pursuer's heading and its line to the evader.
+
+    ``V_p^i cos(theta_i)`` is the pursuer's velocity component towards the evader.
+    """
+    lx, ly = evader_x - pursuer_x, evader_y - pursuer_y
+    norm = math.sqrt(lx * lx + ly * ly)
+    towards = (pursuer_vx * lx + pursuer_vy * ly) / norm if norm > 0 else 0.0
+    return evader_max_speed - towards
+
+
+@njit(cache=True)
+def regret(t_next: float, t_max: float, evader: np.ndarray, evader_next: np.ndarray, pursuers: np.ndarray,
+           pursuers_next: np.ndarray, pursuer_velocities: np.ndarray, boundary_distance: float,
+           boundary_distance_next: float, evader_max_speed: float, max_range: float, dt: float) -> float:
+    """Eq. (reward), the paper's expression (a regret: 0 for the best move), for one step.
+
+    r_d = sum_i W_i (V_rel^max dt - (d_i^{t+1} - d_i^t));  r_b = Ve_max dt - (d_b^t - d_b^{t+1});
+    r = t_f * [ (1 - sum_i W_i) / (1 + m) * r_b + r_d ]  over the m sensed ``pursuers``.
+    """
+    m = pursuers.shape[0]
+    r_b = evader_max_speed * dt - (boundary_distance - boundary_distance_next)
+    r_d, w_sum = 0.0, 0.0
+    for i in range(m):
+        d_prev = math.hypot(pursuers[i, 0] - evader[0], pursuers[i, 1] - evader[1])
+        d_next = math.hypot(pursuers_next[i, 0] - evader_next[0], pursuers_next[i, 1] - evader_next[1])
+        w = pursuer_weight(d_next, max_range)
+        v_rel = max_relative_speed(evader_max_speed, evader[0], evader[1], pursuers[i, 0], pursuers[i, 1],
+                                   pursuer_velocities[i, 0], pursuer_velocities[i, 1])
+        r_d += w * (v_rel * dt - (d_next - d_prev))
+        w_sum += w
+    return time_factor(t_next, t_max) * ((1.0 - w_sum) / (1 + m) * r_b + r_d)
+
+
+def transition_reward(sensed: Sensed, evader_next: np.ndarray, pursuers_next: np.ndarray,
+                      boundary_distance_next: float, params: RewardParams,
+                      escaped: bool = False, captured: bool = False) -> float:
+    """The env's reward for the move from ``sensed`` (step t) to the positions at step t + 1.
+
+    ``pursuers_next`` are the new positions of the pursuers in ``sensed``, in the same order.
+    ``sign * regret`` (Eq. reward), plus the optional terminal terms.
+    """
+    r = regret(float(sensed.t + 1), float(params.t_max), sensed.evader_position, evader_next,
+               sensed.pursuer_positions, pursuers_next, sensed.pursuer_velocities, sensed.boundary_distance,
+               float(boundary_distance_next), params.evader_max_speed, params.evader_sensing_radius, params.dt)
+    return params.sign * r + (params.escape_bonus if escaped else 0.0) - (params.capture_penalty if captured else 0.0)
+
+
+def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, params: RewardParams) -> float:
+    """SR2L's one-step estimate: the reward of ``action`` without stepping the simulation.
+
+    The evader moves by the action for ``dt``; each sensed pursuer moves at its sensed velocity.
+    It equals the env's reward whenever no sensed pursuer turns during the step.
+    """
+    evader_next = sensed.evader_position + evader_velocity(action, params.evader_max_speed) * params.dt
+    pursuers_next = sensed.pursuer_positions + sensed.pursuer_velocities * params.dt
+    d_b_next, _ = boundary.nearest(evader_next)
+    captured = len(pursuers_next) > 0 and min_distance_during_step(
+        sensed.pursuer_positions, pursuers_next, sensed.evader_position, evader_next) < params.capture_radius
+    return transition_reward(sensed, evader_next, pursuers_next, d_b_next, params,
+                             escaped=d_b_next < 0, captured=captured)

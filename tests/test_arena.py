@@ -1,0 +1,103 @@
+import json
+import math
+
+import numpy as np
+import pytest
+from shapely.geometry import Polygon
+
+from cep.arena import Arena, build_polygon, from_file
+
+
+def test_presets_have_their_analytic_areas():
+    assert build_polygon("rect200").area == pytest.approx(40000.0)
+    assert build_polygon("l_shape").area == pytest.approx(200.0**2 - 80.0**2)
+    n, r = 64, 100.0
+    assert build_polygon("circle").area == pytest.approx(0.5 * n * r**2 * math.sin(2 * math.pi / n))
+    # a star of 5 tips is 10 triangles between consecutive outer/inner vertices
+    assert build_polygon("star").area == pytest.approx(10 * 0.5 * 110 * 55 * math.sin(math.pi / 5))
+
+
+def test_polygons_are_counter_clockwise_whatever_the_input_order():
+    clockwise = [(0, 0), (0, 50), (50, 50), (50, 0)]
+    poly = build_polygon(clockwise)
+    assert poly.exterior.is_ccw
+    assert build_polygon({"kind": "vertices", "vertices": clockwise + [(0, 0)]}).area == pytest.approx(2500)
+
+
+def test_rect200_start_region_and_boundary_distance():
+    arena = Arena.build("rect200")
+    assert arena.start.bounds == (-10.0, -10.0, 10.0, 10.0)
+    assert arena.max_boundary_distance == pytest.approx(100 * math.sqrt(2))
+    assert arena.edges.shape == (4, 2, 2)
+
+
+@pytest.mark.parametrize("vertices, message", [
+    ([(0, 0), (10, 10), (10, 0), (0, 10)], "Self-intersection"),
+    ([(0, 0), (10, 0)], "at least 3"),
+    ([(0, 0), (5, 0), (10, 0)], "zero area|invalid"),
+    ([(0, 0), (math.nan, 0), (0, 10)], "non-finite"),
+    ([(0, 0), (math.inf, 0), (0, 10)], "non-finite"),
+])
+def test_invalid_polygons_are_refused_by_name(vertices, message):
+    with pytest.raises(ValueError, match=message):
+        build_polygon(vertices)
+
+
+def test_start_region_must_be_wholly_inside():
+    with pytest.raises(ValueError, match="start region"):
+        Arena.build("rect200", start_center=(95.0, 0.0))
+    with pytest.raises(ValueError, match="start region"):
+        Arena.build({"kind": "l_shape", "size": 200, "notch": 100})  # the notch corner is at the origin
+
+
+@pytest.mark.parametrize("spec, message", [
+    ("hexagon", "unknown arena"),
+    ({"kind": "blob"}, "unknown arena kind"),
+    ({"kind": "rectangle", "width": -5}, "width must be a positive"),
+    ({"kind": "rectangle", "depth": 5}, "bad parameters"),
+    ({"kind": "l_shape", "size": 100, "notch": 150}, "notch"),
+    ({"kind": "star", "inner_radius": 120}, "inner_radius"),
+    ({"kind": "regular_polygon", "n_sides": 2, "radius": 10}, "n_sides"),
+])
+def test_bad_arena_parameters_are_named(spec, message):
+    with pytest.raises(ValueError, match=message):
+        build_polygon(spec)
+
+
+def test_wkt_and_geojson_files(tmp_path):
+    square = Polygon([(-60, -60), (60, -60), (60, 60), (-60, 60)])
+    wkt = tmp_path / "arena.wkt"
+    wkt.write_text(square.wkt)
+    assert from_file(wkt).area == pytest.approx(14400)
+    geo = tmp_path / "arena.geojson"
+    geo.write_text(json.dumps({"type": "Feature", "geometry": {
+        "type": "Polygon", "coordinates": [[[-60, -60], [60, -60], [60, 60], [-60, 60], [-60, -60]]]}}))
+    assert build_polygon({"kind": "file", "path": str(geo)}).area == pytest.approx(14400)
+
+
+def test_bad_files_are_named(tmp_path):
+    with pytest.raises(ValueError, match="not found"):
+        from_file(tmp_path / "missing.wkt")
+    bad = tmp_path / "bad.wkt"
+    bad.write_text("POLYGON ((0 0, 1")
+    with pytest.raises(ValueError, match="not valid WKT"):
+        from_file(bad)
+    line = tmp_path / "line.wkt"
+    line.write_text("LINESTRING (0 0, 1 1)")
+    with pytest.raises(ValueError, match="LineString"):
+        from_file(line)
+    bowtie = tmp_path / "bowtie.wkt"
+    bowtie.write_text("POLYGON ((0 0, 10 10, 10 0, 0 10, 0 0))")
+    with pytest.raises(ValueError, match="Self-intersection"):
+        from_file(bowtie)
+
+
+def test_pursuer_samples_avoid_the_start_region_and_the_walls():
+    arena = Arena.build("l_shape")
+    pts = arena.sample_pursuer_positions(np.random.default_rng(0), 2000, clearance=1.0)
+    assert pts.shape == (2000, 2)
+    outside_start = (np.abs(pts[:, 0]) > 10) | (np.abs(pts[:, 1]) > 10)
+    assert outside_start.all()
+    in_notch = (pts[:, 0] > 20 - 1) & (pts[:, 1] > 20 - 1)
+    assert not in_notch.any()
+    assert (np.abs(pts) <= 99).all()

@@ -1,0 +1,3 @@
+# A polygon from a WKT or GeoJSON file: arena=file arena.path=/path/to/arena.wkt
+kind: file
+path: ???

@@ -1,0 +1,6 @@
+# @package _global_
+# Ablation: beta = 100, the planner acts only when the actor's predicted regret is over twice its own.
+agent:
+  name: sr2l
+  scaffold:
+    beta: 100.0

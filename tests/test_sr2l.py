@@ -1,0 +1,166 @@
+import numpy as np
+import pytest
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+from cep.config import ScaffoldConfig
+from cep.sr2l import SR2L, percentage_difference, planner_takes_over, scaffold_reward
+from conftest import make
+
+T_F1 = (1 - 1 / 300) / 2
+
+
+def test_percentage_difference_and_the_beta_test():
+    d_f = percentage_difference(np.array([-0.19, -0.105, -0.1, -0.05]), np.array([-0.1] * 4), 1e-12)
+    np.testing.assert_allclose(d_f, [-90.0, -5.0, 0.0, 50.0])
+    np.testing.assert_array_equal(planner_takes_over(d_f, beta=10), [True, False, False, False])
+    np.testing.assert_array_equal(planner_takes_over(d_f, beta=0), [True, True, False, False])
+    np.testing.assert_array_equal(planner_takes_over(d_f, beta=100), [False, False, False, False])
+
+
+def test_scaffold_reward_penalised_and_true():
+    r_r, r_p, env_r = np.array([-0.2, -0.2]), np.array([-0.1, -0.1]), np.array([-0.09, -0.3])
+    takeover = np.array([True, False])
+    np.testing.assert_allclose(scaffold_reward(r_r, r_p, takeover, env_r, "penalised"), [-0.3, -0.2])
+    np.testing.assert_allclose(scaffold_reward(r_r, r_p, takeover, env_r, "actual"), [-0.09, -0.2])
+
+
+class FixedActor(SR2L):
+    """The actor's action is fixed, so the scaffold's decision is known in advance."""
+
+    actor_action = np.array([-1.0, 0.0], dtype=np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=False):
+        return np.tile(self.actor_action, (len(observation), 1)), None
+
+
+def one_step(scaffold: ScaffoldConfig, actor_action, evader=(50.0, 0.0)):
+    """One SR2L training step from a known start: the evader 50 m from the east wall, no pursuers."""
+    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv.set_options({"evader": list(evader)})
+    venv.seed(0)
+    FixedActor.actor_action = np.asarray(actor_action, dtype=np.float32)
+    model = FixedActor("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
+                       gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(total_timesteps=1)
+    buf = model.replay_buffer
+    return buf.actions[0, 0], float(buf.rewards[0, 0]), model
+
+
+def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_stored():
+    # actor: flee west (r_r = -3 T_F1); planner: straight east to the wall (r_p = 0) -> D_f << -beta
+    action, reward, model = one_step(ScaffoldConfig(beta=10, store_action="executed"), [-1.0, 0.0])
+    np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)  # the executed planner action
+    r_r, r_p = -3 * T_F1, 0.0
+    assert reward == pytest.approx(r_r - abs(r_p - r_r), abs=1e-6)
+    stats = model.pop_scaffold_stats()
+    assert stats["takeover_rate"] == 1.0 and stats["consulted_steps"] == 1
+
+
+def test_store_the_actors_action_ablation():
+    action, reward, _ = one_step(ScaffoldConfig(beta=10, store_action="actor"), [-1.0, 0.0])
+    np.testing.assert_allclose(action, [-1.0, 0.0], atol=1e-6)
+    assert reward == pytest.approx(-6 * T_F1, abs=1e-6)
+
+
+def test_actual_reward_of_the_planner_ablation():
+    action, reward, _ = one_step(ScaffoldConfig(beta=10, planner_reward="actual"), [-1.0, 0.0])
+    np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
+    assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of the planner's (best) move
+
+
+def test_an_actor_as_good_as_the_planner_keeps_its_action_and_its_estimated_reward():
+    action, reward, model = one_step(ScaffoldConfig(beta=0), [1.0, 0.0])  # D_f = 0 >= -beta
+    np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
+    assert reward == pytest.approx(0.0, abs=1e-6)
+    assert model.pop_scaffold_stats()["takeover_rate"] == 0.0
+
+
+@pytest.mark.parametrize("beta, takeover", [(10.0, False), (0.0, True)])
+def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta, takeover):
+    from cep.planner import PotentialField
+    from cep.reward import predict_reward
+    from conftest import still_pursuer
+
+    env = make(n_pursuers=0)
+    inner = env.unwrapped
+    options = {"evader": [50.0, 0.0], "pursuers": [still_pursuer(50.0, 9.0, 0.0, 5.0)]}
+    env.reset(seed=0, options=options)
+    a_p = PotentialField().action(inner.sensed).astype(np.float64)
+    r_p = predict_reward(inner.sensed, a_p, inner.boundary, inner.reward_params)
+    for angle in (0.05, -0.05, 0.1, -0.1, 0.2, -0.2):  # a rotation of the planner's action a little worse than it
+        a_r = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]]) @ a_p
+        r_r = predict_reward(inner.sensed, a_r, inner.boundary, inner.reward_params)
+        d_f = percentage_difference(np.array([r_r]), np.array([r_p]), 1e-6)[0]
+        if -10 < d_f < 0:
+            break
+    assert -10 < d_f < 0, "no slightly worse actor action found"
+
+    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv.set_options(options)
+    venv.seed(0)
+    FixedActor.actor_action = a_r.astype(np.float32)
+    model = FixedActor("MlpPolicy", venv, scaffold=ScaffoldConfig(beta=beta), learning_starts=0, batch_size=1,
+                       buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(total_timesteps=1)
+    stored_action, stored_reward = model.replay_buffer.actions[0, 0], float(model.replay_buffer.rewards[0, 0])
+    if takeover:
+        np.testing.assert_allclose(stored_action, a_p, atol=1e-6)
+        assert stored_reward == pytest.approx(r_r - abs(r_p - r_r), abs=1e-6)
+    else:
+        np.testing.assert_allclose(stored_action, a_r, atol=1e-6)
+        assert stored_reward == pytest.approx(r_r, abs=1e-6)
+
+
+def test_the_scaffold_fades_out():
+    _, _, model = one_step(ScaffoldConfig(fade_steps=5, fade="hard"), [-1.0, 0.0])
+    model.num_timesteps = 4
+    assert model.scaffold_active()
+    model.num_timesteps = 5
+    assert not model.scaffold_active()
+    model.scaffold = ScaffoldConfig(fade_steps=1000, fade="linear")
+    model.num_timesteps = 750
+    share = np.mean([model.scaffold_active() for _ in range(4000)])
+    assert share == pytest.approx(0.25, abs=0.03)
+
+
+def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored():
+    scaffold = ScaffoldConfig(fade_steps=1, fade="hard")
+    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv.set_options({"evader": [50.0, 0.0]})
+    venv.seed(0)
+    FixedActor.actor_action = np.array([-1.0, 0.0], dtype=np.float32)
+    model = FixedActor("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
+                       gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(total_timesteps=2)
+    buf = model.replay_buffer
+    np.testing.assert_allclose(buf.actions[0, 0], [1.0, 0.0], atol=1e-6)  # step 1: scaffold on
+    np.testing.assert_allclose(buf.actions[1, 0], [-1.0, 0.0], atol=1e-6)  # step 2: the actor alone
+    # the env's reward: evader at 51.5 after the planner's step... it moved east to 51.5 then west to 50
+    t_f2 = (1 - 2 / 300) / 2
+    assert float(buf.rewards[1, 0]) == pytest.approx(-t_f2 * 3.0, abs=1e-6)
+
+
+def test_the_critic_comparator_uses_q_values():
+    _, _, model = one_step(ScaffoldConfig(comparator="critic", beta=0), [-1.0, 0.0])
+    model.env.set_options({"evader": [50.0, 0.0]})  # options hold for one reset only
+    model._last_obs = model.env.reset()
+    actor = np.array([[-1.0, 0.0]], dtype=np.float32)
+    q_actor = model._critic_values(actor)
+    planner_action = np.array([[1.0, 0.0]], dtype=np.float32)  # straight at the east wall
+    q_planner = model._critic_values(planner_action)
+    executed, choice = model.choose(actor)
+    assert choice.takeover[0] == (q_actor[0] < q_planner[0])
+    np.testing.assert_allclose(choice.d_f, percentage_difference(q_actor, q_planner, 1e-6), rtol=1e-5)
+    # the stored rewards are still the estimator's
+    assert choice.r_r[0] == pytest.approx(-3 * T_F1) and choice.r_p[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_sr2l_needs_a_dummy_vec_env():
+    from stable_baselines3.common.vec_env import SubprocVecEnv  # noqa: F401
+
+    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    model = SR2L("MlpPolicy", venv, policy_kwargs={"net_arch": [8]})
+    model.env = object()
+    with pytest.raises(TypeError, match="DummyVecEnv"):
+        model._inner_envs()

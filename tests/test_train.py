@@ -1,0 +1,130 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cep import train as train_mod
+from cep.train import Interrupted, read_rows, train
+from test_config import composed, to_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def smoke_config(*overrides):
+    return to_config(composed("debug=smoke", *overrides))
+
+
+@pytest.mark.parametrize("agent", ["iac", "sr2l", "pfm"])
+def test_the_command_line_run_writes_its_files(tmp_path, agent):
+    proc = subprocess.run([sys.executable, "-m", "cep.train", f"agent={agent}", "debug=smoke",
+                           f"hydra.run.dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    ev = metrics["eval"]
+    assert ev["episodes"] == 8 and ev["escape_rate"] + ev["capture_rate"] + ev["timeout_rate"] == pytest.approx(1.0)
+    assert (tmp_path / "config.yaml").is_file() and (tmp_path / ".hydra" / "config.yaml").is_file()
+    if agent == "pfm":
+        assert "train" not in metrics and not (tmp_path / "model.zip").exists()
+        return
+    assert metrics["train"]["episodes"] == 3
+    for name in ("model.zip", "episodes.csv", "training_curve.png", "checkpoints/model.zip",
+                 "checkpoints/replay_buffer.pkl", "checkpoints/state.json"):
+        assert (tmp_path / name).is_file(), name
+    assert any((tmp_path / "tb").iterdir())
+    rows = read_rows(tmp_path / "episodes.csv")
+    assert [r["episode"] for r in rows] == [1, 2, 3]
+    assert rows[-1]["num_timesteps"] == metrics["train"]["num_timesteps"]
+    assert ("takeover_rate" in rows[0]) == (agent == "sr2l")
+
+
+def _without_times(rows):
+    return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+
+def test_same_seed_gives_identical_metrics(tmp_path):
+    a = train(smoke_config("seed=5"), tmp_path / "a")
+    b = train(smoke_config("seed=5"), tmp_path / "b")
+    for m in (a, b):
+        m["eval"].pop("wall_s")
+    assert a["eval"] == b["eval"]
+    assert _without_times(read_rows(tmp_path / "a" / "episodes.csv")) == _without_times(
+        read_rows(tmp_path / "b" / "episodes.csv"))
+    c = train(smoke_config("seed=6"), tmp_path / "c")
+    assert _without_times(read_rows(tmp_path / "c" / "episodes.csv")) != _without_times(
+        read_rows(tmp_path / "a" / "episodes.csv"))
+
+
+def test_resume_continues_the_step_and_episode_count(tmp_path):
+    first = train(smoke_config("train.episodes=2"), tmp_path)
+    steps_after_two = first["train"]["num_timesteps"]
+    rows_two = read_rows(tmp_path / "episodes.csv")
+    second = train(smoke_config("train.episodes=4"), tmp_path)  # the same folder: its checkpoint is picked up
+    assert second["train"]["resumed"] and second["train"]["episodes"] == 4
+    assert second["train"]["num_timesteps"] > steps_after_two
+    rows = read_rows(tmp_path / "episodes.csv")
+    assert [r["episode"] for r in rows] == [1, 2, 3, 4]
+    assert _without_times(rows[:2]) == _without_times(rows_two)
+    assert rows[2]["num_timesteps"] > steps_after_two
+    state = json.loads((tmp_path / "checkpoints" / "state.json").read_text())
+    assert state == {"episodes": 4, "num_timesteps": second["train"]["num_timesteps"]}
+
+
+def test_resume_from_the_command_line(tmp_path):
+    run = tmp_path / "run"
+    base = [sys.executable, "-m", "cep.train", "debug=smoke", "train.episodes=2", f"hydra.run.dir={run}"]
+    assert subprocess.run(base, cwd=ROOT, capture_output=True, timeout=300).returncode == 0
+    proc = subprocess.run([sys.executable, "-m", "cep.train", f"resume={run}", "train.episodes=3",
+                           f"hydra.run.dir={tmp_path / 'resume_log'}"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert json.loads((run / "checkpoints" / "state.json").read_text())["episodes"] == 3
+    bad = subprocess.run([sys.executable, "-m", "cep.train", f"resume={tmp_path / 'nowhere'}",
+                          f"hydra.run.dir={tmp_path / 'x'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "not a cep run folder" in bad.stderr
+
+
+def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
+    original = train_mod._episode_callback
+
+    def interrupting(cfg, run_dir, rows, *args):
+        callback = original(cfg, run_dir, rows, *args)
+        inner = callback._end_episode
+
+        def end_episode(info):
+            inner(info)
+            if len(rows) == 2:
+                raise KeyboardInterrupt
+
+        callback._end_episode = end_episode
+        return callback
+
+    monkeypatch.setattr(train_mod, "_episode_callback", interrupting)
+    with pytest.raises(Interrupted, match="resume="):
+        train(smoke_config("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
+    state = json.loads((tmp_path / "checkpoints" / "state.json").read_text())
+    assert state["episodes"] == 2 and state["num_timesteps"] > 0
+    monkeypatch.setattr(train_mod, "_episode_callback", original)
+    done = train(smoke_config("train.episodes=3"), tmp_path)
+    assert done["train"]["episodes"] == 3 and done["train"]["num_timesteps"] > state["num_timesteps"]
+
+
+def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", "seed=0,1",
+                           "agent=iac,sr2l", "debug=smoke", f"hydra.sweep.dir={tmp_path}"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    metrics = sorted(tmp_path.glob("*/metrics.json"))
+    assert len(metrics) == 4
+    runs = {(m["agent"], m["seed"]) for m in (json.loads(p.read_text()) for p in metrics)}
+    assert runs == {("iac", 0), ("iac", 1), ("sr2l", 0), ("sr2l", 1)}
+
+
+def test_evaluations_during_training_use_the_actor_alone(tmp_path):
+    train(smoke_config("train.eval_every=1", "train.eval_episodes=4"), tmp_path)
+    evals = read_rows(tmp_path / "evals.csv")
+    assert [e["episode"] for e in evals] == [1, 2, 3]
+    for e in evals:
+        assert e["escape_rate"] + e["capture_rate"] + e["timeout_rate"] == pytest.approx(1.0)
+        assert e["escape_rate"] in (0.0, 0.25, 0.5, 0.75, 1.0)

@@ -102,7 +102,7 @@ class SACConfig:
     learning_rate: float = 3e-4
     buffer_size: int = 100_000  # transitions; ~25 MB at 72 rays (SB3's default 1e6 pickles to ~600 MB)
     batch_size: int = 256
-    gamma: float = 0.99  # discount (the paper's convergence section lists gamma = 0.001)
+    gamma: float = 0.001  # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret)
     tau: float = 0.005
     learning_starts: int = 1000  # env steps of warm-up (uniform random actions; SR2L's scaffold still acts)
     train_freq: int = 1  # env steps between updates
@@ -131,7 +131,11 @@ class ScaffoldConfig:
 
     beta: float = 10.0  # percent; the planner acts when D_f < -beta (0: whenever it predicts better)
     epsilon: float = 1e-6  # the eps of Eq. (diff)
-    store_action: str = "executed"  # executed (Algorithm 1) | actor: the buffer keeps the actor's own action
+    # actor: the buffer keeps the actor's own action with the (penalised) reward, which is a statement about
+    # that action; executed: Algorithm 1 read literally (SPEC 3). Default deviates: executed + penalised
+    # labels the planner's good action with a reward below the actor's bad one, and the actor never learns
+    # (0.0% escape after 100 episodes vs 90.5% with actor; see the README).
+    store_action: str = "actor"  # actor | executed
     planner_reward: str = "penalised"  # penalised: r_r - |r_p - r_r| (Eq. scaf_reward) | actual: the env's reward of a_p
     comparator: str = "estimator"  # estimator: one-step reward estimates | critic: min twin Q(s, a)
     fade_steps: Optional[int] = None  # null: scaffold for the whole run; N: gone after N env steps
@@ -216,7 +220,8 @@ class Config:
     sensing_ratio: float = 1.5  # R' = R_e / R_p
     torch_threads: int = 1  # torch.set_num_threads; 1 is fastest for small nets on a shared 2-core machine
     device: str = "cpu"
-    resume: Optional[str] = None  # a run folder to continue (its config and checkpoint)
+    resume: Optional[str] = None  # cep.train: a run folder to continue (its config and checkpoint)
+    model: Optional[str] = None  # cep.evaluate: a trained run folder (or its model.zip) to evaluate
 
     def __post_init__(self):
         _check(self.pursuers >= 0, "pursuers", self.pursuers, "must be >= 0")

@@ -1,19 +1,37 @@
 """Monte-Carlo evaluation on a paired seed bank: episode k starts from ``reset(seed=seed + k)`` for every agent.
 
-Episodes run in lockstep batches so a neural policy makes one batched forward pass per step.
+    python -m cep.evaluate model=outputs/.../<run>               # a trained SR2L / IAC run, its training env
+    python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1      # the planner in a Table 1 cell
+    python -m cep.evaluate model=<run> arena=star eval.episodes=1000
+
+Any arena, pursuer count and ratios can be set; the actor acts alone (deterministic, no scaffold).
+Episodes run in lockstep batches so a neural policy makes one batched forward pass per step. The
+output folder gets ``evaluation.json`` (rates with 95% Wilson intervals, mean escape time, mean
+reward per step) and ``episodes.csv`` (one row per seed). A folder that already holds
+``evaluation.json`` is skipped, so a re-run sweep only computes the missing cells.
 """
 
 from __future__ import annotations
 
+import json
+import logging
 import math
-from dataclasses import dataclass
+import sys
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
 import gymnasium as gym
 import numpy as np
 
 import cep
+from cep.config import Config, ConfigError
+from cep.env import ConfinementEscapeEnv
 from cep.planner import PotentialField
+
+log = logging.getLogger("cep.evaluate")
+RESULT_FILE = "evaluation.json"
 
 
 class Policy(Protocol):
@@ -115,3 +133,99 @@ def summarise(episodes: Sequence[Episode]) -> dict:
 
 def seed_bank(base: int, n: int) -> list[int]:
     return list(range(base, base + n))
+
+
+def check_environment(cfg: Config) -> dict:
+    """Build the env once at start-up so a bad arena or parameter fails before any work (ConfigError)."""
+    kwargs = cfg.env_kwargs()
+    try:
+        ConfinementEscapeEnv(**kwargs)
+    except ValueError as err:
+        raise ConfigError(f"environment: {err}") from None
+    return kwargs
+
+
+def load_policy(cfg: Config) -> tuple[Policy, dict]:
+    """The policy to evaluate and a description of it: ``model=<run>`` (its actor) or agent=pfm."""
+    if cfg.model is None:
+        if cfg.agent.name != "pfm":
+            raise ConfigError(f"agent={cfg.agent.name!r} needs model=<a trained run folder or model.zip>")
+        planner = PotentialField(cfg.agent.planner.k_p, cfg.agent.planner.k_b)
+        return planner_policy(planner), {"agent": "pfm", "k_p": planner.k_p, "k_b": planner.k_b}
+    path = Path(cfg.model)
+    zip_path = path / "model.zip" if path.is_dir() else path
+    if not zip_path.is_file():
+        raise ConfigError(f"model={cfg.model!r}: no model.zip there")
+    run_config = zip_path.parent / "config.yaml"
+    trained_as = None
+    if run_config.is_file():
+        from omegaconf import OmegaConf
+
+        trained_as = OmegaConf.load(run_config).agent.name
+        if trained_as != cfg.agent.name:
+            raise ConfigError(f"model={cfg.model!r} was trained as agent={trained_as}; evaluate it with "
+                              f"agent={trained_as} (the name labels the results)")
+    from stable_baselines3 import SAC
+
+    model = SAC.load(zip_path, device=cfg.device)
+    return sb3_policy(model), {"agent": trained_as or cfg.agent.name, "model": str(zip_path)}
+
+
+def evaluate(cfg: Config, out_dir: str | Path) -> dict:
+    """Evaluate into ``out_dir`` (skipped when its ``evaluation.json`` exists); returns the result."""
+    import torch
+
+    out_dir = Path(out_dir)
+    done = out_dir / RESULT_FILE
+    if done.is_file():
+        log.info("%s exists: cell already evaluated, skipping", done)
+        return json.loads(done.read_text())
+    torch.set_num_threads(cfg.torch_threads)
+    env_kwargs = check_environment(cfg)
+    policy, described = load_policy(cfg)
+    start = time.perf_counter()
+    episodes = run_episodes(env_kwargs, policy, seed_bank(cfg.eval.seed, cfg.eval.episodes), cfg.eval.batch)
+    result = {**described, "cell": {"pursuers": cfg.pursuers, "speed_ratio": cfg.speed_ratio,
+                                    "sensing_ratio": cfg.sensing_ratio, "arena": cfg.arena.spec()},
+              "seed_bank": {"first_seed": cfg.eval.seed, "episodes": cfg.eval.episodes},
+              "metrics": summarise(episodes), "wall_s": round(time.perf_counter() - start, 2), "env": env_kwargs}
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / "episodes.csv", "w") as f:
+        f.write("seed,steps,escaped,captured,timed_out,total_reward\n")
+        for e in episodes:
+            f.write(f"{e.seed},{e.steps},{e.escaped},{e.captured},{e.timed_out},{e.total_reward!r}\n")
+    tmp = out_dir / (RESULT_FILE + ".tmp")
+    tmp.write_text(json.dumps(result, indent=2))
+    tmp.replace(done)  # written last and atomically: its presence means the cell is complete
+    m = result["metrics"]
+    log.info("%s, %d pursuers, V'=%g, R'=%g: escape %.3f [%.3f, %.3f], capture %.3f, time-out %.3f; "
+             "escape time %s steps (%d episodes, %.1f s)", result["agent"], cfg.pursuers, cfg.speed_ratio,
+             cfg.sensing_ratio, m["escape_rate"], *m["escape_rate_ci95"], m["capture_rate"], m["timeout_rate"],
+             None if m["mean_escape_steps"] is None else round(m["mean_escape_steps"], 1), m["episodes"],
+             result["wall_s"])
+    return result
+
+
+def _hydra_main():
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    from cep.config import register_configs, to_config
+
+    register_configs()
+
+    @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
+    def main(cfg) -> float:
+        try:
+            result = evaluate(to_config(cfg), HydraConfig.get().runtime.output_dir)
+        except ConfigError as err:
+            log.error("config error: %s", err)
+            print(f"cep: config error: {err}", file=sys.stderr)
+            sys.exit(2)
+        return result["metrics"]["escape_rate"]
+
+    main()
+
+
+if __name__ == "__main__":
+    _hydra_main()

@@ -28,8 +28,7 @@ import numpy as np
 
 import cep
 from cep.config import Config, ConfigError, register_configs, to_config
-from cep.env import ConfinementEscapeEnv
-from cep.evaluate import planner_policy, run_episodes, sb3_policy, seed_bank, summarise
+from cep.evaluate import check_environment, planner_policy, run_episodes, sb3_policy, seed_bank, summarise
 from cep.planner import PotentialField
 from cep.plots import training_curve
 
@@ -42,16 +41,6 @@ EPISODE_FIELDS = ["episode", "steps", "reward", "reward_per_step", "escaped", "c
 
 class Interrupted(Exception):
     """Training stopped by Ctrl-C after its checkpoint was saved."""
-
-
-def check_environment(cfg: Config) -> dict:
-    """Build the env once at start-up so a bad arena or parameter fails before any work (ConfigError)."""
-    kwargs = cfg.env_kwargs()
-    try:
-        ConfinementEscapeEnv(**kwargs)
-    except ValueError as err:
-        raise ConfigError(f"environment: {err}") from None
-    return kwargs
 
 
 def make_vec_env(cfg: Config, env_kwargs: dict, seed: int):
@@ -219,6 +208,10 @@ def train(cfg: Config, run_dir: str | Path) -> dict:
     import torch
 
     run_dir = Path(run_dir)
+    finished = _finished_metrics(cfg, run_dir)
+    if finished is not None:
+        log.info("%s already holds a finished run (metrics.json): skipping", run_dir)
+        return finished
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     env_kwargs = check_environment(cfg)
@@ -236,6 +229,17 @@ def train(cfg: Config, run_dir: str | Path) -> dict:
     log.info("%s: escape %.3f, capture %.3f, time-out %.3f over %d episodes; mean escape time %s steps",
              cfg.agent.name, ev["escape_rate"], ev["capture_rate"], ev["timeout_rate"], ev["episodes"],
              None if ev["mean_escape_steps"] is None else round(ev["mean_escape_steps"], 1))
+    return metrics
+
+
+def _finished_metrics(cfg: Config, run_dir: Path) -> dict | None:
+    """The metrics of a run in ``run_dir`` that already completed ``cfg``'s budget (so a resubmitted sweep skips it)."""
+    path = run_dir / "metrics.json"
+    if not path.is_file():
+        return None
+    metrics = json.loads(path.read_text())
+    if cfg.agent.name != "pfm" and metrics.get("train", {}).get("episodes", 0) < cfg.train.episodes:
+        return None  # a larger budget than the finished run's: resume it
     return metrics
 
 

@@ -42,7 +42,7 @@ def test_the_file_arena_needs_a_path_and_reads_it(tmp_path):
     assert cfg.env_kwargs()["arena"] == {"kind": "file", "path": str(wkt)}
 
 
-@pytest.mark.parametrize("group", ["agent", "experiment", "debug"])
+@pytest.mark.parametrize("group", ["agent", "ratios", "experiment", "debug"])
 def test_every_option_of_every_group_composes(group):
     assert options(group), f"conf/{group} is empty"
     for name in options(group):

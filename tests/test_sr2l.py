@@ -64,7 +64,7 @@ def test_store_the_actors_action_ablation():
 
 
 def test_actual_reward_of_the_planner_ablation():
-    action, reward, _ = one_step(ScaffoldConfig(beta=10, planner_reward="actual"), [-1.0, 0.0])
+    action, reward, _ = one_step(ScaffoldConfig(beta=10, store_action="executed", planner_reward="actual"), [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of the planner's (best) move
 
@@ -100,7 +100,8 @@ def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta,
     venv.set_options(options)
     venv.seed(0)
     FixedActor.actor_action = a_r.astype(np.float32)
-    model = FixedActor("MlpPolicy", venv, scaffold=ScaffoldConfig(beta=beta), learning_starts=0, batch_size=1,
+    model = FixedActor("MlpPolicy", venv, scaffold=ScaffoldConfig(beta=beta, store_action="executed"),
+                       learning_starts=0, batch_size=1,
                        buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=1)
     stored_action, stored_reward = model.replay_buffer.actions[0, 0], float(model.replay_buffer.rewards[0, 0])
@@ -125,7 +126,7 @@ def test_the_scaffold_fades_out():
 
 
 def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored():
-    scaffold = ScaffoldConfig(fade_steps=1, fade="hard")
+    scaffold = ScaffoldConfig(fade_steps=1, fade="hard", store_action="executed")
     venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
     venv.set_options({"evader": [50.0, 0.0]})
     venv.seed(0)

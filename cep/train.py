@@ -215,6 +215,7 @@ def train(cfg: Config, run_dir: str | Path) -> dict:
     run_dir.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(cfg.torch_threads)
     env_kwargs = check_environment(cfg)
+    save_config(cfg, run_dir / "config.yaml")
     metrics: dict = {"agent": cfg.agent.name, "seed": cfg.seed, "env": env_kwargs}
     model = None
     if cfg.agent.name != "pfm":
@@ -230,6 +231,13 @@ def train(cfg: Config, run_dir: str | Path) -> dict:
              cfg.agent.name, ev["escape_rate"], ev["capture_rate"], ev["timeout_rate"], ev["episodes"],
              None if ev["mean_escape_steps"] is None else round(ev["mean_escape_steps"], 1))
     return metrics
+
+
+def save_config(cfg: Config, path: Path) -> None:
+    """The resolved, typed config of a run: what ``resume=`` and ``cep.evaluate model=`` read back."""
+    from omegaconf import OmegaConf
+
+    path.write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
 
 
 def _finished_metrics(cfg: Config, run_dir: Path) -> dict | None:
@@ -319,7 +327,6 @@ register_configs()
 def _hydra_main():
     import hydra
     from hydra.core.hydra_config import HydraConfig
-    from omegaconf import OmegaConf
 
     @hydra.main(config_path="../conf", config_name="config", version_base="1.3")
     def main(cfg) -> float:
@@ -328,10 +335,7 @@ def _hydra_main():
         try:
             if cfg.resume:
                 cfg, run_dir = _resolve_resume(cfg, list(hydra_cfg.overrides.task))
-            typed = to_config(cfg)
-            if not cfg.resume:
-                OmegaConf.save(cfg, run_dir / "config.yaml", resolve=True)
-            metrics = train(typed, run_dir)
+            metrics = train(to_config(cfg), run_dir)
         except ConfigError as err:
             log.error("config error: %s", err)
             print(f"cep: config error: {err}", file=sys.stderr)

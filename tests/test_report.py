@@ -1,0 +1,54 @@
+import json
+
+import pytest
+
+from cep.report import (collect_cells, convergence_episode, first_episode_reaching, paper_table1, shortfalls,
+                        table1_rows, write_table1)
+
+
+def fake_cell(folder, v, r, m, escape, capture=None, steps=90.0, n=1000):
+    capture = 1 - escape if capture is None else capture
+    folder.mkdir(parents=True)
+    (folder / "evaluation.json").write_text(json.dumps({
+        "agent": "x", "cell": {"pursuers": m, "speed_ratio": v, "sensing_ratio": r, "arena": {}},
+        "metrics": {"escape_rate": escape, "escape_rate_ci95": [escape - 0.02, min(1.0, escape + 0.02)],
+                    "capture_rate": capture, "timeout_rate": 1 - escape - capture, "mean_escape_steps": steps,
+                    "mean_reward_per_step": -0.1, "episodes": n}}))
+
+
+def test_paper_table_is_the_reference_copy():
+    paper = paper_table1()
+    assert len(paper) == 25
+    assert paper[(1.0, 1.0, 50)] == {"escape_pct": 77.0, "escape_time": 199.2}
+    assert paper[(1.5, 1.5, 30)] == {"escape_pct": 100.0, "escape_time": 100.4}
+
+
+def test_table_from_fixture_sweeps(tmp_path):
+    fake_cell(tmp_path / "sr2l" / "a", 1.0, 1.0, 50, 0.80)  # beats the paper's 77
+    fake_cell(tmp_path / "sr2l" / "b", 1.5, 1.5, 30, 0.95)  # below the paper's 100
+    fake_cell(tmp_path / "pfm" / "a", 1.0, 1.0, 50, 0.85)  # beats our sr2l
+    fake_cell(tmp_path / "pfm" / "b", 1.5, 1.5, 30, 0.90)
+    results = {"sr2l": collect_cells(tmp_path / "sr2l"), "pfm": collect_cells(tmp_path / "pfm")}
+    assert set(results["sr2l"]) == {(1.0, 1.0, 50), (1.5, 1.5, 30)}
+    rows = table1_rows(results)
+    assert len(rows) == 50
+    row = next(r for r in rows if r["agent"] == "sr2l" and (r["speed_ratio"], r["pursuers"]) == (1.0, 50)
+               and r["sensing_ratio"] == 1.0)
+    assert row["escape_pct"] == 80.0 and row["paper_sr2l_escape_pct"] == 77.0 and row["escape_time"] == 90.0
+    notes = shortfalls(rows)
+    assert any("V'=1.5, R'=1.5, 30 pursuers: sr2l 95.0%" in n and "< paper 100%" in n for n in notes)
+    assert any("V'=1, R'=1, 50 pursuers: sr2l 80.0% < pfm 85.0%" in n for n in notes)
+    assert sum("not evaluated" in n for n in notes) == 23
+    csv_path, md_path = write_table1(rows, tmp_path / "out")
+    md = md_path.read_text()
+    assert "| 1, 1 |" in md and "80 / 77" in md and "95 / 100" in md and "90 / 199.2" in md
+    assert csv_path.read_text().splitlines()[0].startswith("agent,speed_ratio,sensing_ratio,pursuers,escape_pct")
+
+
+def test_convergence_measures():
+    rewards = [-1.0] * 100 + [-0.1] * 300  # a step change at episode 101
+    # threshold -0.11: a window holding k episodes at -1 has mean -0.1 - 0.9 k / 50, within only for k = 0
+    assert convergence_episode(rewards, window=50, tolerance=0.1) == 150
+    assert convergence_episode(rewards[:60], window=50) is None
+    evals = [{"episode": 25, "escape_rate": 0.5}, {"episode": 50, "escape_rate": 0.9}]
+    assert first_episode_reaching(evals, 0.85) == 50 and first_episode_reaching(evals, 0.95) is None

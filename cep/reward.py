@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from cep.pursuers import min_distance_during_step
-from cep.sensors import Boundary
+from cep.sensors import Boundary, _nearest_point
 from cep.world import evader_velocity
 
 
@@ -140,10 +140,25 @@ def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, param
     The evader moves by the action for ``dt``; each sensed pursuer moves at its sensed velocity.
     It equals the env's reward whenever no sensed pursuer turns during the step.
     """
-    evader_next = sensed.evader_position + evader_velocity(action, params.evader_max_speed) * params.dt
-    pursuers_next = sensed.pursuer_positions + sensed.pursuer_velocities * params.dt
-    d_b_next, _ = boundary.nearest(evader_next)
-    captured = len(pursuers_next) > 0 and min_distance_during_step(
-        sensed.pursuer_positions, pursuers_next, sensed.evader_position, evader_next) < params.capture_radius
-    return transition_reward(sensed, evader_next, pursuers_next, d_b_next, params,
-                             escaped=d_b_next < 0, captured=captured)
+    r, escaped, captured = _predicted_regret(
+        float(sensed.t + 1), float(params.t_max), sensed.evader_position, sensed.pursuer_positions,
+        sensed.pursuer_velocities, sensed.boundary_distance, np.asarray(action, dtype=np.float64),
+        params.evader_max_speed, params.evader_sensing_radius, params.dt, params.capture_radius,
+        boundary.a, boundary.e, boundary.inv_ee)
+    return params.sign * r + (params.escape_bonus if escaped else 0.0) - (params.capture_penalty if captured else 0.0)
+
+
+@njit(cache=True)
+def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, boundary_distance, action,
+                      evader_max_speed, max_range, dt, capture_radius, edge_starts, edge_vectors, inv_edge_sq):
+    """One compiled call for the estimator (it runs twice per SR2L training step): the predicted
+    positions, then the same :func:`regret` the env uses; also whether the move escapes or is caught."""
+    evader_next = evader + evader_velocity(action, evader_max_speed) * dt
+    pursuers_next = pursuers + pursuer_velocities * dt
+    dist, _, _, inside = _nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
+    d_b_next = dist if inside else -dist
+    captured = pursuers.shape[0] > 0 and min_distance_during_step(
+        pursuers, pursuers_next, evader, evader_next) < capture_radius
+    r = regret(t_next, t_max, evader, evader_next, pursuers, pursuers_next, pursuer_velocities, boundary_distance,
+               d_b_next, evader_max_speed, max_range, dt)
+    return r, d_b_next < 0, captured

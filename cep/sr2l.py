@@ -23,12 +23,12 @@ from cep.planner import PotentialField
 from cep.reward import predict_reward
 
 
-def percentage_difference(r_r: np.ndarray, r_p: np.ndarray, epsilon: float) -> np.ndarray:
-    """Eq. (diff): D_f = (r_r - r_p) / |r_p + eps| * 100."""
-    return (r_r - r_p) / np.abs(r_p + epsilon) * 100.0
+def percentage_difference(r_r, r_p, epsilon: float):
+    """Eq. (diff): D_f = (r_r - r_p) / |r_p + eps| * 100 (floats or arrays)."""
+    return (r_r - r_p) / abs(r_p + epsilon) * 100.0
 
 
-def planner_takes_over(d_f: np.ndarray, beta: float) -> np.ndarray:
+def planner_takes_over(d_f, beta: float):
     """Eqs. (scaf_action, scaf_reward): the planner acts where D_f < -beta."""
     return d_f < -beta
 
@@ -85,21 +85,32 @@ class SR2L(SAC):
         return q.min(dim=1).values.cpu().numpy()
 
     def choose(self, actor_action: np.ndarray) -> tuple[np.ndarray, ScaffoldChoice]:
-        """Algorithm 1 for one batch of actor actions: the executed actions and the decision."""
+        """Algorithm 1 for one batch of actor actions: the executed actions and the decision.
+
+        Per env with plain floats: with one or a few envs, numpy's per-call overhead on length-1
+        arrays would cost more than the planner and both estimates together.
+        """
         envs = self._inner_envs()
-        planner_action = np.stack([self.planner.action(env.sensed) for env in envs]).astype(actor_action.dtype)
-        r_r = np.array([predict_reward(env.sensed, a, env.boundary, env.reward_params)
-                        for env, a in zip(envs, actor_action)])
-        r_p = np.array([predict_reward(env.sensed, a, env.boundary, env.reward_params)
-                        for env, a in zip(envs, planner_action)])
+        n = len(envs)
+        planner_action = np.empty_like(actor_action)
+        r_r, r_p = np.empty(n), np.empty(n)
+        for i, env in enumerate(envs):
+            sensed = env.sensed
+            planner_action[i] = self.planner.action(sensed)
+            r_r[i] = predict_reward(sensed, actor_action[i], env.boundary, env.reward_params)
+            r_p[i] = predict_reward(sensed, planner_action[i], env.boundary, env.reward_params)
         if self.scaffold.comparator == "critic":
             score_r = self._critic_values(self.policy.scale_action(actor_action))
             score_p = self._critic_values(self.policy.scale_action(planner_action))
         else:
             score_r, score_p = r_r, r_p
-        d_f = percentage_difference(score_r, score_p, self.scaffold.epsilon)
-        takeover = planner_takes_over(d_f, self.scaffold.beta)
-        executed = np.where(takeover[:, None], planner_action, actor_action)
+        eps, beta = self.scaffold.epsilon, self.scaffold.beta
+        executed, takeover, d_f = actor_action.copy(), np.zeros(n, dtype=bool), np.empty(n)
+        for i in range(n):
+            d_f[i] = percentage_difference(float(score_r[i]), float(score_p[i]), eps)
+            if planner_takes_over(d_f[i], beta):
+                takeover[i] = True
+                executed[i] = planner_action[i]
         return executed, ScaffoldChoice(takeover, r_r, r_p, d_f)
 
     # -- the two SAC hooks ---------------------------------------------------------------------

@@ -15,6 +15,7 @@ import math
 import numpy as np
 import pymunk
 import pymunk.batch as pbatch
+from numba import njit
 
 BOUNDARY_CATEGORY = 0b001
 PURSUER_CATEGORY = 0b010
@@ -126,11 +127,12 @@ def wall_segments(edges: np.ndarray, radius: float) -> np.ndarray:
     return np.stack([start, end], axis=1)
 
 
+@njit(cache=True)
 def evader_velocity(action: np.ndarray, max_speed: float) -> np.ndarray:
     """Eqs. (3-4): the action is a velocity command in [-1, 1]^2, scaled by ``max_speed``.
 
     The norm is clipped, not each component, so |v| <= Ve_max in every direction.
     """
-    a = np.asarray(action, dtype=np.float64)
-    norm = math.hypot(a[0], a[1])
-    return a * (max_speed / norm) if norm > 1.0 else a * max_speed
+    norm = math.hypot(action[0], action[1])
+    scale = max_speed / norm if norm > 1.0 else max_speed
+    return np.array((action[0] * scale, action[1] * scale))

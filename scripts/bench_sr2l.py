@@ -1,0 +1,79 @@
+"""Benchmark SR2L's scaffold against the env step it rides on, and IAC vs SR2L training throughput; prints JSON.
+
+    python scripts/bench_sr2l.py [--steps 20000] [--train-steps 3000]
+
+1. Side by side in one loop, on the same states: the env step (the DummyVecEnv + Monitor step that
+   SAC's collection makes) and SR2L's scaffold (``SR2L.choose``: the planner's action and the two
+   one-step reward estimates of Algorithm 1). Issue 3's target: the scaffold adds <= 15% to an env step.
+2. Training env-steps per second of IAC and SR2L with the default SAC settings (one gradient step
+   per env step, 64x64 nets, 1 torch thread), run one after the other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import torch
+
+from cep.config import Config
+from cep.sr2l import SR2L
+from cep.train import make_vec_env
+
+
+def scaffold_vs_step(steps: int, seed: int) -> dict:
+    cfg = Config()
+    venv = make_vec_env(cfg, cfg.env_kwargs(), seed)
+    model = SR2L("MlpPolicy", venv, seed=seed, policy_kwargs={"net_arch": [64, 64]}, buffer_size=1000)
+    rng = np.random.default_rng(seed)
+    venv.reset()
+    t_step = t_scaffold = 0.0
+    takeovers = 0
+    for _ in range(steps):
+        actor = rng.uniform(-1, 1, size=(1, 2)).astype(np.float32)
+        t0 = time.perf_counter()
+        executed, choice = model.choose(actor)
+        t1 = time.perf_counter()
+        venv.step(executed)
+        t2 = time.perf_counter()
+        t_scaffold += t1 - t0
+        t_step += t2 - t1
+        takeovers += int(choice.takeover.sum())
+    return {"steps": steps, "env_step_us": round(1e6 * t_step / steps, 2),
+            "scaffold_us": round(1e6 * t_scaffold / steps, 2),
+            "scaffold_over_env_step": round(t_scaffold / t_step, 3), "takeover_rate": round(takeovers / steps, 3)}
+
+
+def training_throughput(agent: str, steps: int, seed: int) -> dict:
+    from stable_baselines3 import SAC
+
+    cfg = Config()
+    venv = make_vec_env(cfg, cfg.env_kwargs(), seed)
+    kwargs = dict(policy="MlpPolicy", env=venv, seed=seed, learning_starts=200, buffer_size=steps + 10,
+                  policy_kwargs={"net_arch": [64, 64]}, gamma=cfg.agent.sac.gamma)
+    model = SR2L(**kwargs) if agent == "sr2l" else SAC(**kwargs)
+    start = time.perf_counter()
+    model.learn(total_timesteps=steps)
+    elapsed = time.perf_counter() - start
+    return {"agent": agent, "env_steps": steps, "wall_s": round(elapsed, 2), "steps_per_s": round(steps / elapsed, 1)}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--train-steps", type=int, default=3000)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    scaffold_vs_step(500, args.seed)  # warm-up: numba compilation, caches
+    report = {"scaffold": scaffold_vs_step(args.steps, args.seed),
+              "training": [training_throughput(a, args.train_steps, args.seed) for a in ("iac", "sr2l")]}
+    iac, sr2l = (r["steps_per_s"] for r in report["training"])
+    report["training_sr2l_over_iac_time"] = round(iac / sr2l, 3)
+    print(json.dumps(report, indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -27,7 +27,8 @@ def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[floa
     return box(cx - width / 2, cy - height / 2, cx + width / 2, cy + height / 2)
 
 
-def regular_polygon(n_sides: int, radius: float, center: Sequence[float] = (0.0, 0.0), rotation: float = 0.0) -> Polygon:
+def regular_polygon(n_sides: int, radius: float, center: Sequence[float] = (0.0, 0.0),
+                    rotation: float = 0.0) -> Polygon:
     """A regular ``n_sides``-gon with circumradius ``radius``; a first vertex at angle ``rotation``."""
     if int(n_sides) != n_sides or n_sides < 3:
         raise ValueError(f"regular_polygon: n_sides must be an integer >= 3, got {n_sides!r}")
@@ -206,7 +207,8 @@ class Arena:
         """``n`` points uniform in the arena minus the start region, ``clearance`` from the boundary."""
         region = self.polygon.buffer(-clearance).difference(self.start)
         if region.is_empty or region.area <= 0:
-            raise ValueError(f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
+            raise ValueError(
+                f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
         shapely.prepare(region)
         x0, y0, x1, y1 = region.bounds
         out = np.empty((0, 2))

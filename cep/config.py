@@ -1,9 +1,9 @@
 """Typed configuration: dataclass schemas registered in Hydra's ConfigStore, with range checks.
 
-Plain dataclasses (Hydra is imported only to register them). Hydra composes ``conf/`` onto these schemas, so an unknown key or a wrong type fails at
-composition; :func:`to_config` then builds the dataclasses, whose ``__post_init__`` checks refuse
-impossible values with a :class:`ConfigError` that names the key and the value. A field's
-comment is its documentation.
+Plain dataclasses (Hydra is imported only to register them). Hydra composes ``conf/`` onto these
+schemas, so an unknown key or a wrong type fails at composition; :func:`to_config` then builds
+the dataclasses, whose ``__post_init__`` checks refuse impossible values with a
+:class:`ConfigError` that names the key and the value. A field's comment is its documentation.
 """
 
 from __future__ import annotations
@@ -18,6 +18,16 @@ AGENTS = ("iac", "sr2l", "pfm")
 
 class ConfigError(ValueError):
     """An impossible configuration value; the message names the key and the value."""
+
+
+def exit_with_config_error(err: ConfigError) -> None:
+    """The command-line ending for a bad configuration: the message on stderr, exit status 2."""
+    import logging
+    import sys
+
+    logging.getLogger("cep").error("config error: %s", err)
+    print(f"cep: config error: {err}", file=sys.stderr)
+    sys.exit(2)
 
 
 def _check(ok: bool, key: str, value: Any, why: str) -> None:
@@ -122,7 +132,8 @@ class SACConfig:
             try:
                 _positive("agent.sac.ent_coef", float(self.ent_coef))
             except ValueError:
-                raise ConfigError(f"agent.sac.ent_coef={self.ent_coef!r}: must be 'auto', 'auto_<x>' or a number")
+                raise ConfigError(
+                    f"agent.sac.ent_coef={self.ent_coef!r}: must be 'auto', 'auto_<x>' or a number") from None
 
 
 @dataclass
@@ -136,7 +147,8 @@ class ScaffoldConfig:
     # labels the planner's good action with a reward below the actor's bad one, and the actor never learns
     # (0.0% escape after 100 episodes vs 90.5% with actor; see the README).
     store_action: str = "actor"  # actor | executed
-    planner_reward: str = "penalised"  # penalised: r_r - |r_p - r_r| (Eq. scaf_reward) | actual: the env's reward of a_p
+    # penalised: r_r - |r_p - r_r| (Eq. scaf_reward) | actual: the env's reward of the planner's action
+    planner_reward: str = "penalised"
     comparator: str = "estimator"  # estimator: one-step reward estimates | critic: min twin Q(s, a)
     fade_steps: Optional[int] = None  # null: scaffold for the whole run; N: gone after N env steps
     fade: str = "hard"  # hard: on until fade_steps | linear: consulted with probability 1 - t / fade_steps

@@ -47,9 +47,9 @@ class ConfinementEscapeEnv(gym.Env):
 
     | term | meaning |
     | --- | --- |
-    | ray k | direction ``2 pi k / n_rays`` counter-clockwise from +x (``ray_frame="world"``), or from the evader's heading (``"heading"``) |
+    | ray k | at ``2 pi k / n_rays`` counter-clockwise from +x (``"world"``) or from the heading (``"heading"``) |
     | ``D_l,k = k_s z_k / R_e`` | LIDAR: ``z_k`` the range to the first pursuer along ray k, ``R_e`` when none |
-    | ``D_b,k = k_s (1 - b_k / R_b)`` | boundary: ``b_k`` the distance to the boundary along ray k, clipped to ``[0, k_s]`` |
+    | ``D_b,k = k_s (1 - b_k / R_b)`` | boundary: ``b_k`` the distance to it along ray k; clipped to ``[0, k_s]`` |
     | ``t_f = (1 - t / t_max) / 2`` | the time factor, Eq. (timefactor) |
 
     ## Rewards

@@ -16,9 +16,8 @@ from __future__ import annotations
 import json
 import logging
 import math
-import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
@@ -210,7 +209,7 @@ def _hydra_main():
     import hydra
     from hydra.core.hydra_config import HydraConfig
 
-    from cep.config import register_configs, to_config
+    from cep.config import exit_with_config_error, register_configs, to_config
 
     register_configs()
 
@@ -219,9 +218,7 @@ def _hydra_main():
         try:
             result = evaluate(to_config(cfg), HydraConfig.get().runtime.output_dir)
         except ConfigError as err:
-            log.error("config error: %s", err)
-            print(f"cep: config error: {err}", file=sys.stderr)
-            sys.exit(2)
+            exit_with_config_error(err)
         return result["metrics"]["escape_rate"]
 
     main()

@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import cep
-from cep.config import Config, ConfigError, register_configs, to_config
+from cep.config import Config, ConfigError, exit_with_config_error, register_configs, to_config
 from cep.evaluate import check_environment, planner_policy, run_episodes, sb3_policy, seed_bank, summarise
 from cep.planner import PotentialField
 from cep.plots import training_curve
@@ -337,9 +337,7 @@ def _hydra_main():
                 cfg, run_dir = _resolve_resume(cfg, list(hydra_cfg.overrides.task))
             metrics = train(to_config(cfg), run_dir)
         except ConfigError as err:
-            log.error("config error: %s", err)
-            print(f"cep: config error: {err}", file=sys.stderr)
-            sys.exit(2)
+            exit_with_config_error(err)
         except Interrupted as err:
             print(f"cep: {err}", file=sys.stderr)
             sys.exit(130)

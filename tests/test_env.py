@@ -1,12 +1,10 @@
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-import cep
 from cep.env import ConfinementEscapeEnv
 from conftest import make, still_pursuer
 

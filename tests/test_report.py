@@ -1,6 +1,5 @@
 import json
 
-import pytest
 
 from cep.report import (collect_cells, convergence_episode, first_episode_reaching, paper_table1, shortfalls,
                         table1_rows, write_table1)

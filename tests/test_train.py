@@ -51,7 +51,7 @@ def test_same_seed_gives_identical_metrics(tmp_path):
     assert a["eval"] == b["eval"]
     assert _without_times(read_rows(tmp_path / "a" / "episodes.csv")) == _without_times(
         read_rows(tmp_path / "b" / "episodes.csv"))
-    c = train(smoke_config("seed=6"), tmp_path / "c")
+    train(smoke_config("seed=6"), tmp_path / "c")
     assert _without_times(read_rows(tmp_path / "c" / "episodes.csv")) != _without_times(
         read_rows(tmp_path / "a" / "episodes.csv"))
 

@@ -156,9 +156,6 @@ class ConfinementEscapeEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
         self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
-        # A pursuer can only come within the capture radius during a step if it ends the step
-        # within capture radius + the largest relative travel of one step (cheap pre-filter).
-        self._capture_reach = self.capture_radius + (self.evader_max_speed + 2 * pursuer_max_speed) * self.dt
         self.world: World | None = None
         self._done = True
 
@@ -202,7 +199,7 @@ class ConfinementEscapeEnv(gym.Env):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        if not (math.isfinite(a[0]) and math.isfinite(a[1])):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
         sensed, sensed_idx = self._sensed, self._sensed_idx
         v_evader = evader_velocity(a, self.evader_max_speed)
@@ -214,15 +211,12 @@ class ConfinementEscapeEnv(gym.Env):
         p_before, e_before = self._pursuer_pos, self._evader_pos
         self.world.step(commanded, v_evader)
         self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
-        if not (np.isfinite(self._pursuer_pos).all() and np.isfinite(self._pursuer_vel).all()):
-            raise RuntimeError("the physics produced a non-finite pursuer state; the episode cannot continue")
         self.t += 1
         self.evader_path.append(self._evader_pos)
 
         self._update_geometry()
-        close = np.flatnonzero(self._pursuer_dist <= self._capture_reach)
-        captured = len(close) > 0 and min_distance_during_step(
-            p_before[close], self._pursuer_pos[close], e_before, self._evader_pos) < self.capture_radius
+        closest = min_distance_during_step(p_before, self._pursuer_pos, e_before, self._evader_pos)
+        captured = closest < self.capture_radius
         escaped = (not captured) and self._boundary_distance < 0
         reward = transition_reward(sensed, self._evader_pos, self._pursuer_pos[sensed_idx], self._boundary_distance,
                                    self.reward_params, escaped=escaped, captured=captured)

@@ -94,6 +94,8 @@ class World:
         self._read_buffer.clear()
         pbatch.get_space_bodies(self.space, _FIELDS, self._read_buffer)
         rec = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 4).copy()
+        if not np.isfinite(rec).all():  # pymunk propagates a NaN silently: stop at the first one
+            raise RuntimeError("the physics produced a non-finite body state; the episode cannot continue")
         p = rec[self._rows]
         return p[:, 0:2], p[:, 2:4], rec[self._evader_row, 0:2]
 

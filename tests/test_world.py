@@ -30,3 +30,12 @@ def test_evader_velocity_clips_the_norm_not_the_components():
     np.testing.assert_allclose(evader_velocity(np.array([1.0, 1.0]), 15.0), [15 / np.sqrt(2)] * 2)
     np.testing.assert_allclose(evader_velocity(np.array([0.3, -0.4]), 15.0), [4.5, -6.0])
     np.testing.assert_allclose(evader_velocity(np.array([0.0, 0.0]), 15.0), [0.0, 0.0])
+
+
+def test_a_non_finite_body_state_stops_the_episode():
+    arena = Arena.build("rect200")
+    p = np.array([[50.0, 0.0]])
+    world = World(arena.edges, p, np.zeros_like(p), np.zeros(2), 1.0, 10.0, 0.1)
+    world.step(np.array([[np.nan, 0.0]]), np.zeros(2))  # pymunk itself would carry the NaN on silently
+    with pytest.raises(RuntimeError, match="non-finite"):
+        world.state()

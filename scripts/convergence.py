@@ -3,6 +3,7 @@ several seeds, then the reward-per-episode band figure and the episodes each nee
 
     python scripts/convergence.py                      # 3 seeds; SR2L 200 episodes, IAC 1500
     python scripts/convergence.py --seeds 0 1 --iac-episodes 600 --out outputs/convergence
+    python scripts/convergence.py --out outputs/convergence_gamma099 agent.sac.gamma=0.99   # SB3's discount
 
 Runs go through Hydra multiruns of ``cep.train`` with ``experiment=convergence`` (the actor alone is
 evaluated every 25 episodes on 100 seeds) into ``<out>/<agent>/seed<k>``; re-running skips finished
@@ -26,11 +27,11 @@ from cep.train import read_rows
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_sweep(agent: str, seeds: list[int], episodes: int, out: Path, jobs: int) -> None:
+def run_sweep(agent: str, seeds: list[int], episodes: int, out: Path, jobs: int, overrides: list[str]) -> None:
     cmd = [sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}",
            "experiment=convergence", f"agent={agent}", "seed=" + ",".join(map(str, seeds)),
            f"train.episodes={episodes}", "train.progress_bar=false",
-           f"hydra.sweep.dir={out / agent}", "hydra.sweep.subdir=seed${seed}"]
+           f"hydra.sweep.dir={out / agent}", "hydra.sweep.subdir=seed${seed}", *overrides]
     print("+", " ".join(cmd), flush=True)
     subprocess.run(cmd, cwd=ROOT, check=True)
 
@@ -86,10 +87,11 @@ def main(argv=None) -> None:
     parser.add_argument("--jobs", type=int, default=2, help="parallel training runs")
     parser.add_argument("--window", type=int, default=50, help="episodes of the trailing mean")
     parser.add_argument("--analyse-only", action="store_true")
+    parser.add_argument("overrides", nargs="*", help="more cep.train overrides for both, e.g. agent.sac.gamma=0.99")
     args = parser.parse_args(argv)
     if not args.analyse_only:
-        run_sweep("sr2l", args.seeds, args.sr2l_episodes, args.out, args.jobs)
-        run_sweep("iac", args.seeds, args.iac_episodes, args.out, args.jobs)
+        run_sweep("sr2l", args.seeds, args.sr2l_episodes, args.out, args.jobs, args.overrides)
+        run_sweep("iac", args.seeds, args.iac_episodes, args.out, args.jobs, args.overrides)
     print(json.dumps(analyse(args.out, ["sr2l", "iac"], args.window), indent=2))
 
 

@@ -146,7 +146,7 @@ class ScaffoldConfig:
     # that action; executed: Algorithm 1 read literally (SPEC 3). Default deviates: executed + penalised
     # labels the planner's good action with a reward below the actor's bad one, and the actor never learns
     # (0.0% escape after 100 episodes vs 90.5% with actor; see the README).
-    store_action: str = "actor"  # actor | executed
+    store_action: str = "actor"  # actor | executed | both (beyond the paper: also the planner's action with r_p)
     # penalised: r_r - |r_p - r_r| (Eq. scaf_reward) | actual: the env's reward of the planner's action
     planner_reward: str = "penalised"
     comparator: str = "estimator"  # estimator: one-step reward estimates | critic: min twin Q(s, a)
@@ -156,8 +156,8 @@ class ScaffoldConfig:
     def __post_init__(self):
         _check(0 <= self.beta <= 100, "agent.scaffold.beta", self.beta, "must be in [0, 100]")
         _positive("agent.scaffold.epsilon", self.epsilon)
-        _check(self.store_action in ("executed", "actor"), "agent.scaffold.store_action", self.store_action,
-               "must be executed or actor")
+        _check(self.store_action in ("executed", "actor", "both"), "agent.scaffold.store_action", self.store_action,
+               "must be actor, executed or both")
         _check(self.planner_reward in ("penalised", "actual"), "agent.scaffold.planner_reward", self.planner_reward,
                "must be penalised or actual")
         _check(self.comparator in ("estimator", "critic"), "agent.scaffold.comparator", self.comparator,

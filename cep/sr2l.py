@@ -49,6 +49,7 @@ class ScaffoldChoice:
     r_r: np.ndarray
     r_p: np.ndarray
     d_f: np.ndarray
+    planner_action: np.ndarray
 
 
 class SR2L(SAC):
@@ -111,7 +112,7 @@ class SR2L(SAC):
             if planner_takes_over(d_f[i], beta):
                 takeover[i] = True
                 executed[i] = planner_action[i]
-        return executed, ScaffoldChoice(takeover, r_r, r_p, d_f)
+        return executed, ScaffoldChoice(takeover, r_r, r_p, d_f, planner_action)
 
     # -- the two SAC hooks ---------------------------------------------------------------------
     def _sample_action(self, learning_starts, action_noise=None, n_envs=1):
@@ -126,11 +127,27 @@ class SR2L(SAC):
         return executed, buffer_action
 
     def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos):
+        if self._choice is not None and self.scaffold.store_action == "both":
+            self._store_planner_transition(replay_buffer, new_obs, dones, infos)
         if self._choice is not None:
             c = self._choice
             reward = scaffold_reward(c.r_r, c.r_p, c.takeover, reward, self.scaffold.planner_reward).astype(
                 np.float32)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    def _store_planner_transition(self, replay_buffer, new_obs, dones, infos) -> None:
+        """``store_action=both`` (beyond the paper): also the planner's action with its estimated reward r_p.
+
+        Its next state is the one actually reached, an approximation when the actor's action was
+        executed; with the paper's gamma = 0.001 the target hardly depends on it.
+        """
+        next_obs = np.array(new_obs, copy=True)
+        for i, done in enumerate(dones):
+            if done and infos[i].get("terminal_observation") is not None:
+                next_obs[i] = infos[i]["terminal_observation"]
+        c = self._choice
+        replay_buffer.add(self._last_obs, next_obs, self.policy.scale_action(c.planner_action),
+                          c.r_p.astype(np.float32), dones, infos)
 
     # -- statistics for logging ------------------------------------------------------------------
     def _record(self, choice: ScaffoldChoice) -> None:

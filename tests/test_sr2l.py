@@ -165,3 +165,14 @@ def test_sr2l_needs_a_dummy_vec_env():
     model.env = object()
     with pytest.raises(TypeError, match="DummyVecEnv"):
         model._inner_envs()
+
+
+def test_store_both_adds_the_planners_action_with_its_estimate():
+    _, _, model = one_step(ScaffoldConfig(beta=10, store_action="both"), [-1.0, 0.0])
+    buf = model.replay_buffer
+    assert buf.pos == 2  # two transitions from one env step
+    np.testing.assert_allclose(buf.actions[0, 0], [1.0, 0.0], atol=1e-6)  # the planner's, with r_p = 0
+    assert float(buf.rewards[0, 0]) == pytest.approx(0.0, abs=1e-6)
+    np.testing.assert_allclose(buf.actions[1, 0], [-1.0, 0.0], atol=1e-6)  # the actor's, penalised
+    assert float(buf.rewards[1, 0]) == pytest.approx(-6 * T_F1, abs=1e-6)
+    np.testing.assert_array_equal(buf.observations[0], buf.observations[1])

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -169,7 +169,7 @@ def validate_polygon(poly: Polygon) -> None:
         raise ValueError("arena has zero area (its vertices are collinear)")
 
 
-@dataclass(frozen=True)
+@dataclass
 class Arena:
     """A validated confinement ``polygon`` with its start region ``start`` (Omega) and boundary edges.
 
@@ -183,6 +183,7 @@ class Arena:
     start_center: tuple[float, float]
     edges: np.ndarray
     max_boundary_distance: float
+    _regions: dict = field(default_factory=dict, repr=False, compare=False)  # clearance -> prepared region
 
     @classmethod
     def build(cls, spec: Any, start_center: Sequence[float] = (0.0, 0.0), start_size: float = 20.0) -> "Arena":
@@ -205,11 +206,14 @@ class Arena:
 
     def sample_pursuer_positions(self, rng: np.random.Generator, n: int, clearance: float) -> np.ndarray:
         """``n`` points uniform in the arena minus the start region, ``clearance`` from the boundary."""
-        region = self.polygon.buffer(-clearance).difference(self.start)
-        if region.is_empty or region.area <= 0:
-            raise ValueError(
-                f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
-        shapely.prepare(region)
+        region = self._regions.get(clearance)
+        if region is None:  # built once per clearance: shapely's buffer and difference cost more than a step
+            region = self.polygon.buffer(-clearance).difference(self.start)
+            if region.is_empty or region.area <= 0:
+                raise ValueError(
+                    f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
+            shapely.prepare(region)
+            self._regions[clearance] = region
         x0, y0, x1, y1 = region.bounds
         out = np.empty((0, 2))
         while len(out) < n:  # rejection sampling, vectorised; the acceptance rate is the area ratio

@@ -72,8 +72,10 @@ def analyse(out: Path, agents: list[str], window: int) -> dict:
             n = min(len(e) for e in evals[a])
             eval_curves[a.upper()] = [np.array([row["escape_rate"] for row in e[:n]]) for e in evals[a]]
     if eval_curves:
+        every = int(evals[agents[0]][0][0]["episode"])
         band_plot(eval_curves, out / "fig5_actor_escape_rate.png", "actor-alone escape rate (100 episodes)",
-                  "Escape rate of the actor alone, evaluated every 25 training episodes", window=1)
+                  f"Escape rate of the actor alone, evaluated every {every} training episodes", window=1,
+                  x_every=every)
     (out / "convergence.json").write_text(json.dumps(summary, indent=2))
     return summary
 

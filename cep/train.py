@@ -57,7 +57,6 @@ def make_vec_env(cfg: Config, env_kwargs: dict, seed: int):
 
 def build_model(cfg: Config, venv, run_dir: Path):
     from stable_baselines3 import SAC
-    from stable_baselines3.common.logger import configure
 
     from cep.sr2l import SR2L
 
@@ -72,8 +71,14 @@ def build_model(cfg: Config, venv, run_dir: Path):
         model = SR2L(scaffold=cfg.agent.scaffold, planner=planner, **kwargs)
     else:
         model = SAC(**kwargs)
-    model.set_logger(configure(str(run_dir / "tb"), ["tensorboard"]))
+    _attach_logger(model, run_dir)
     return model
+
+
+def _attach_logger(model, run_dir: Path) -> None:
+    from stable_baselines3.common.logger import configure
+
+    model.set_logger(configure(str(run_dir / "tb"), ["tensorboard"]))
 
 
 def _episode_callback(cfg: Config, run_dir: Path, rows: list[dict], target_episodes: int, start_time: float,
@@ -265,9 +270,7 @@ def _train_model(cfg: Config, env_kwargs: dict, run_dir: Path):
         cls = _model_class(cfg)
         model = cls.load(ckpt / "model.zip", env=venv, device=cfg.device)
         model.load_replay_buffer(ckpt / "replay_buffer.pkl")
-        from stable_baselines3.common.logger import configure
-
-        model.set_logger(configure(str(run_dir / "tb"), ["tensorboard"]))
+        _attach_logger(model, run_dir)
         log.info("resuming %s at %d episodes, %d steps", run_dir, len(rows), model.num_timesteps)
     else:
         venv = make_vec_env(cfg, env_kwargs, cfg.seed)

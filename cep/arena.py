@@ -153,6 +153,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "circle": {"kind": "circle", "radius": 100.0, "resolution": 64},
     "l_shape": {"kind": "l_shape", "size": 200.0, "notch": 80.0},
     "star": {"kind": "star", "n_points": 5, "outer_radius": 110.0, "inner_radius": 55.0},
+    "hexagon": {"kind": "regular_polygon", "n_sides": 6, "radius": 110.0},
 }
 
 

@@ -51,7 +51,7 @@ def test_start_region_must_be_wholly_inside():
 
 
 @pytest.mark.parametrize("spec, message", [
-    ("hexagon", "unknown arena"),
+    ("octagon", "unknown arena"),
     ({"kind": "blob"}, "unknown arena kind"),
     ({"kind": "rectangle", "width": -5}, "width must be a positive"),
     ({"kind": "rectangle", "depth": 5}, "bad parameters"),
@@ -101,3 +101,11 @@ def test_pursuer_samples_avoid_the_start_region_and_the_walls():
     in_notch = (pts[:, 0] > 20 - 1) & (pts[:, 1] > 20 - 1)
     assert not in_notch.any()
     assert (np.abs(pts) <= 99).all()
+
+
+def test_every_preset_builds_and_holds_the_start_region():
+    from cep.arena import PRESETS
+
+    for name in PRESETS:
+        arena = Arena.build(name)
+        assert arena.polygon.contains(arena.start), name

@@ -110,3 +110,13 @@ def test_structured_schema_refuses_a_key_that_yaml_could_add():
     base = OmegaConf.structured(Config)
     with pytest.raises(ConfigKeyError):
         OmegaConf.merge(base, {"trian": {"episodes": 3}})
+
+
+@pytest.mark.parametrize("launcher, target", [("slurm", "SlurmLauncher"), ("local_cluster", "LocalLauncher"),
+                                              ("joblib", "JoblibLauncher")])
+def test_the_launcher_configs_compose(launcher, target):
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        cfg = compose("config", overrides=[f"hydra/launcher={launcher}"], return_hydra_config=True)
+    assert cfg.hydra.launcher._target_.endswith(target)
+    if launcher == "slurm":
+        assert cfg.hydra.launcher.cpus_per_task == 1 and cfg.hydra.launcher.timeout_min == 120

@@ -123,7 +123,7 @@ def _episode_callback(cfg: Config, run_dir: Path, rows: list[dict], target_episo
             self.logger.dump(self.num_timesteps)
             if self.bar is not None:
                 self.bar.update(1)
-                self.bar.set_postfix(escape=f"{np.mean([r['escaped'] for r in recent]):.2f}",
+                self.bar.set_postfix(train_escape=f"{np.mean([r['escaped'] for r in recent]):.2f}",
                                      r_step=f"{row['reward_per_step']:.3f}", steps=self.num_timesteps)
             if cfg.train.eval_every and len(rows) % cfg.train.eval_every == 0 and evals is not None:
                 self._evaluate()

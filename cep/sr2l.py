@@ -4,7 +4,9 @@ Each training step the actor's action ``a_r`` and the planner's ``a_p`` are scor
 predicted one-step rewards ``r_r``, ``r_p`` (:func:`cep.reward.predict_reward`, which never steps
 the simulation). ``D_f = (r_r - r_p) / |r_p + eps| * 100`` (Eq. diff); when ``D_f < -beta`` the
 planner's action is executed and the transition is stored with ``r_r - |r_p - r_r|`` (Eqs.
-scaf_action, scaf_reward), otherwise the actor's with ``r_r``. Only two SAC hooks change:
+scaf_action, scaf_reward), otherwise the actor's with ``r_r``. Which action a take-over
+transition carries is ``scaffold.store_action``: the actor's by default (the penalised reward
+describes it), the executed planner's for Algorithm 1 read literally. Only two SAC hooks change:
 ``_sample_action`` (what is executed and stored) and ``_store_transition`` (the stored reward).
 Buffer, losses, logging and saving stay SB3's; evaluation uses the actor alone.
 """

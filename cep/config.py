@@ -165,6 +165,9 @@ class ScaffoldConfig:
         _check(self.fade in ("hard", "linear"), "agent.scaffold.fade", self.fade, "must be hard or linear")
         _check(self.fade_steps is None or self.fade_steps >= 1, "agent.scaffold.fade_steps", self.fade_steps,
                "must be null or >= 1")
+        _check(self.planner_reward != "actual" or self.store_action == "executed", "agent.scaffold.planner_reward",
+               self.planner_reward, "'actual' is the reward of the executed planner action: it needs "
+               "agent.scaffold.store_action=executed")
 
 
 @dataclass
@@ -178,6 +181,11 @@ class PlannerConfig:
         for key in ("k_p", "k_b"):
             value = getattr(self, key)
             _check(math.isfinite(value) and value >= 0, f"agent.planner.{key}", value, "must be a finite number >= 0")
+
+    def build(self):
+        from cep.planner import PotentialField
+
+        return PotentialField(self.k_p, self.k_b)
 
 
 @dataclass
@@ -256,6 +264,18 @@ def register_configs() -> None:
     from hydra.core.config_store import ConfigStore
 
     ConfigStore.instance().store(name="base_config", node=Config)
+
+
+def load_run_config(run_dir) -> Config:
+    """The typed config a run folder was made with (its ``config.yaml``), range-checked again."""
+    from pathlib import Path
+
+    from omegaconf import OmegaConf
+
+    path = Path(run_dir) / "config.yaml"
+    if not path.is_file():
+        raise ConfigError(f"{run_dir}: no config.yaml there; not a cep run folder")
+    return to_config(OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.load(path)))
 
 
 def to_config(cfg) -> Config:

@@ -1,10 +1,13 @@
 """Monte-Carlo evaluation on a paired seed bank: episode k starts from ``reset(seed=seed + k)`` for every agent.
 
-    python -m cep.evaluate model=outputs/.../<run>               # a trained SR2L / IAC run, its training env
+    python -m cep.evaluate model=outputs/.../<run>               # a trained SR2L run
+    python -m cep.evaluate agent=iac model=outputs/.../<run>     # an IAC run (the name labels the results)
     python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1      # the planner in a Table 1 cell
     python -m cep.evaluate model=<run> arena=star eval.episodes=1000
 
-Any arena, pursuer count and ratios can be set; the actor acts alone (deterministic, no scaffold).
+Any arena, pursuer count and ratios can be set; ``env.*`` (the observation and reward model)
+comes from the run's own config, so the policy sees what it was trained on. The actor acts alone
+(deterministic, no scaffold).
 Episodes run in lockstep batches so a neural policy makes one batched forward pass per step. The
 output folder gets ``evaluation.json`` (rates with 95% Wilson intervals, mean escape time, mean
 reward per step) and ``episodes.csv`` (one row per seed). A folder that already holds
@@ -17,7 +20,7 @@ import json
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
@@ -25,7 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import cep
-from cep.config import Config, ConfigError
+from cep.config import Config, ConfigError, load_run_config
 from cep.env import ConfinementEscapeEnv
 from cep.planner import PotentialField
 
@@ -138,36 +141,35 @@ def check_environment(cfg: Config) -> dict:
     """Build the env once at start-up so a bad arena or parameter fails before any work (ConfigError)."""
     kwargs = cfg.env_kwargs()
     try:
-        ConfinementEscapeEnv(**kwargs)
+        ConfinementEscapeEnv(**kwargs).reset(seed=0)  # reset too: e.g. a start region leaving no room for pursuers
     except ValueError as err:
         raise ConfigError(f"environment: {err}") from None
     return kwargs
 
 
-def load_policy(cfg: Config) -> tuple[Policy, dict]:
-    """The policy to evaluate and a description of it: ``model=<run>`` (its actor) or agent=pfm."""
+def load_policy(cfg: Config) -> tuple[Policy, dict, Config]:
+    """The policy to evaluate, a description of it, and the config to evaluate it in.
+
+    ``model=<run>``: its actor, in the command line's arena, pursuers and ratios but with the run's
+    own ``env.*``; agent=pfm: the planner.
+    """
     if cfg.model is None:
         if cfg.agent.name != "pfm":
             raise ConfigError(f"agent={cfg.agent.name!r} needs model=<a trained run folder or model.zip>")
-        planner = PotentialField(cfg.agent.planner.k_p, cfg.agent.planner.k_b)
-        return planner_policy(planner), {"agent": "pfm", "k_p": planner.k_p, "k_b": planner.k_b}
+        planner = cfg.agent.planner.build()
+        return planner_policy(planner), {"agent": "pfm", "k_p": planner.k_p, "k_b": planner.k_b}, cfg
     path = Path(cfg.model)
     zip_path = path / "model.zip" if path.is_dir() else path
     if not zip_path.is_file():
         raise ConfigError(f"model={cfg.model!r}: no model.zip there")
-    run_config = zip_path.parent / "config.yaml"
-    trained_as = None
-    if run_config.is_file():
-        from omegaconf import OmegaConf
-
-        trained_as = OmegaConf.load(run_config).agent.name
-        if trained_as != cfg.agent.name:
-            raise ConfigError(f"model={cfg.model!r} was trained as agent={trained_as}; evaluate it with "
-                              f"agent={trained_as} (the name labels the results)")
+    run = load_run_config(zip_path.parent)
+    if run.agent.name != cfg.agent.name:
+        raise ConfigError(f"model={cfg.model!r} was trained as agent={run.agent.name}; evaluate it with "
+                          f"agent={run.agent.name} (the name labels the results)")
     from stable_baselines3 import SAC
 
     model = SAC.load(zip_path, device=cfg.device)
-    return sb3_policy(model), {"agent": trained_as or cfg.agent.name, "model": str(zip_path)}
+    return sb3_policy(model), {"agent": run.agent.name, "model": str(zip_path)}, replace(cfg, env=run.env)
 
 
 def evaluate(cfg: Config, out_dir: str | Path) -> dict:
@@ -180,8 +182,8 @@ def evaluate(cfg: Config, out_dir: str | Path) -> dict:
         log.info("%s exists: cell already evaluated, skipping", done)
         return json.loads(done.read_text())
     torch.set_num_threads(cfg.torch_threads)
+    policy, described, cfg = load_policy(cfg)
     env_kwargs = check_environment(cfg)
-    policy, described = load_policy(cfg)
     start = time.perf_counter()
     episodes = run_episodes(env_kwargs, policy, seed_bank(cfg.eval.seed, cfg.eval.episodes), cfg.eval.batch)
     result = {**described, "cell": {"pursuers": cfg.pursuers, "speed_ratio": cfg.speed_ratio,

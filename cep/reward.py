@@ -161,4 +161,4 @@ def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, bound
         pursuers, pursuers_next, evader, evader_next) < capture_radius
     r = regret(t_next, t_max, evader, evader_next, pursuers, pursuers_next, pursuer_velocities, boundary_distance,
                d_b_next, evader_max_speed, max_range, dt)
-    return r, d_b_next < 0, captured
+    return r, d_b_next < 0 and not captured, captured  # capture wins a tie, as in the env

@@ -172,4 +172,4 @@ class SR2L(SAC):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["_choice", "_stats_d_f"]
+        return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f"]

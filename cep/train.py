@@ -4,7 +4,7 @@
     python -m cep.train agent=iac arena=circle pursuers=50 speed_ratio=1 sensing_ratio=2
     python -m cep.train agent=pfm                          # evaluate the planner (no training)
     python -m cep.train debug=smoke                        # a whole run in well under a minute
-    python -m cep.train resume=outputs/2026-12-13/10-00-00_sr2l   # continue an interrupted run
+    python -m cep.train resume=outputs/2026-12-13/10-00-00_train_sr2l   # continue an interrupted run
     python -m cep.train -m hydra/launcher=joblib seed=0,1 agent=iac,sr2l debug=smoke
 
 A run folder holds ``config.yaml``, ``model.zip``, ``checkpoints/`` (model, replay buffer,
@@ -20,16 +20,15 @@ import json
 import logging
 import sys
 import time
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import cep
-from cep.config import Config, ConfigError, exit_with_config_error, register_configs, to_config
+from cep.config import Config, ConfigError, exit_with_config_error, load_run_config, register_configs, to_config
 from cep.evaluate import check_environment, planner_policy, run_episodes, sb3_policy, seed_bank, summarise
-from cep.planner import PotentialField
 from cep.plots import training_curve
 
 log = logging.getLogger("cep.train")
@@ -56,10 +55,6 @@ def make_vec_env(cfg: Config, env_kwargs: dict, seed: int):
 
 
 def build_model(cfg: Config, venv, run_dir: Path):
-    from stable_baselines3 import SAC
-
-    from cep.sr2l import SR2L
-
     sac = asdict(cfg.agent.sac)
     net_arch = sac.pop("net_arch")
     ent_coef = sac.pop("ent_coef")
@@ -67,10 +62,8 @@ def build_model(cfg: Config, venv, run_dir: Path):
                   policy_kwargs={"net_arch": list(net_arch)},
                   ent_coef=ent_coef if ent_coef.startswith("auto") else float(ent_coef), **sac)
     if cfg.agent.name == "sr2l":
-        planner = PotentialField(cfg.agent.planner.k_p, cfg.agent.planner.k_b)
-        model = SR2L(scaffold=cfg.agent.scaffold, planner=planner, **kwargs)
-    else:
-        model = SAC(**kwargs)
+        kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.agent.planner.build())
+    model = _model_class(cfg)(**kwargs)
     _attach_logger(model, run_dir)
     return model
 
@@ -82,14 +75,14 @@ def _attach_logger(model, run_dir: Path) -> None:
 
 
 def _episode_callback(cfg: Config, run_dir: Path, rows: list[dict], target_episodes: int, start_time: float,
-                      evals: list[dict] | None = None, env_kwargs: dict | None = None):
+                      evals: list[dict], env_kwargs: dict):
     from stable_baselines3.common.callbacks import BaseCallback
 
     class EpisodeCallback(BaseCallback):
         """Per-episode records, TensorBoard scalars, a progress bar, checkpoints; stops at the episode budget."""
 
         def _on_training_start(self) -> None:
-            self.bar = None
+            self.bar, self.checkpoint_due = None, False
             if cfg.train.progress_bar:
                 from tqdm.auto import tqdm
 
@@ -100,7 +93,20 @@ def _episode_callback(cfg: Config, run_dir: Path, rows: list[dict], target_episo
             for done, info in zip(self.locals["dones"], self.locals["infos"]):
                 if done and "episode" in info:
                     self._end_episode(info)
-            return len(rows) < target_episodes
+            if len(rows) < target_episodes:
+                return True
+            # SB3 stores a step's transition after this hook and skips it when training stops here:
+            # store the budget's last transition first, so the final buffer holds every step
+            loc = self.locals
+            self.model._store_transition(self.model.replay_buffer, loc["buffer_actions"], loc["new_obs"],
+                                         loc["rewards"], loc["dones"], loc["infos"])
+            return False
+
+        def _on_rollout_end(self) -> None:
+            # after SB3 stored the step's transitions, so a checkpoint's buffer matches its step count
+            if self.checkpoint_due:
+                save_checkpoint(self.model, run_dir, rows)
+                self.checkpoint_due = False
 
         def _end_episode(self, info: dict) -> None:
             ep = info["episode"]
@@ -125,11 +131,11 @@ def _episode_callback(cfg: Config, run_dir: Path, rows: list[dict], target_episo
                 self.bar.update(1)
                 self.bar.set_postfix(train_escape=f"{np.mean([r['escaped'] for r in recent]):.2f}",
                                      r_step=f"{row['reward_per_step']:.3f}", steps=self.num_timesteps)
-            if cfg.train.eval_every and len(rows) % cfg.train.eval_every == 0 and evals is not None:
+            if cfg.train.eval_every and len(rows) % cfg.train.eval_every == 0:
                 self._evaluate()
             every = cfg.train.checkpoint_every
             if every and len(rows) % every == 0 and len(rows) < target_episodes:
-                save_checkpoint(self.model, run_dir, rows)
+                self.checkpoint_due = True
 
         def _evaluate(self) -> None:
             """The actor alone on the first seeds of the eval bank: the honest learning curve."""
@@ -197,7 +203,7 @@ def read_rows(path: Path) -> list[dict]:
 def evaluate_run(cfg: Config, env_kwargs: dict, model=None) -> dict:
     """The final evaluation: the actor alone (or the planner for agent=pfm) on the fixed seed bank."""
     if model is None:
-        policy = planner_policy(PotentialField(cfg.agent.planner.k_p, cfg.agent.planner.k_b))
+        policy = planner_policy(cfg.agent.planner.build())
     else:
         policy = sb3_policy(model)
     start = time.perf_counter()
@@ -306,22 +312,24 @@ def _model_class(cfg: Config):
     return SR2L if cfg.agent.name == "sr2l" else SAC
 
 
-def _resolve_resume(cfg, overrides: list[str]):
+def _resolve_resume(resume: str, overrides: list[str]) -> tuple[Config, Path]:
     """For ``resume=<run>``: that run's saved config, except a ``train.episodes`` given on this command line."""
-    from omegaconf import OmegaConf
-
-    run_dir = Path(cfg.resume)
-    saved = run_dir / "config.yaml"
-    if not saved.is_file():
-        raise ConfigError(f"resume={cfg.resume!r}: no config.yaml there; not a cep run folder")
+    run_dir = Path(resume)
+    try:
+        old = load_run_config(run_dir)
+    except ConfigError as err:
+        raise ConfigError(f"resume={resume!r}: {err}") from None
     if not (run_dir / CHECKPOINT_DIR / "state.json").is_file():
-        raise ConfigError(f"resume={cfg.resume!r}: no checkpoint in {run_dir / CHECKPOINT_DIR}")
-    old = OmegaConf.merge(OmegaConf.structured(Config), OmegaConf.load(saved))
+        raise ConfigError(f"resume={resume!r}: no checkpoint in {run_dir / CHECKPOINT_DIR}")
+    ignored = []
     for item in overrides:
         if item.startswith("train.episodes="):
-            old.train.episodes = int(item.split("=", 1)[1])
-    old.resume = str(run_dir)
-    return old, run_dir
+            old = replace(old, train=replace(old.train, episodes=int(item.split("=", 1)[1])))
+        elif not item.startswith(("resume=", "hydra")):
+            ignored.append(item)
+    if ignored:
+        log.warning("resume: the run's saved config is used; ignoring %s (only train.episodes may change)", ignored)
+    return replace(old, resume=str(run_dir)), run_dir
 
 
 register_configs()
@@ -336,9 +344,10 @@ def _hydra_main():
         hydra_cfg = HydraConfig.get()
         run_dir = Path(hydra_cfg.runtime.output_dir)
         try:
-            if cfg.resume:
-                cfg, run_dir = _resolve_resume(cfg, list(hydra_cfg.overrides.task))
-            metrics = train(to_config(cfg), run_dir)
+            typed = to_config(cfg)
+            if typed.resume:
+                typed, run_dir = _resolve_resume(typed.resume, list(hydra_cfg.overrides.task))
+            metrics = train(typed, run_dir)
         except ConfigError as err:
             exit_with_config_error(err)
         except Interrupted as err:

@@ -113,19 +113,24 @@ def wall_segments(edges: np.ndarray, radius: float) -> np.ndarray:
 
     Each counter-clockwise edge is shifted outwards by ``radius``. At a reflex (inward) vertex a
     wall's rounded end would bulge into the arena, so both walls there are shortened until their
-    end caps only touch the neighbouring edge's line.
+    end caps only touch the neighbouring edge's line. No wall is shortened past its middle: in a
+    feature narrower than about ``2 * radius`` the rounded ends still reach into it.
     """
     a, b = edges[:, 0, :], edges[:, 1, :]
-    u = (b - a) / np.linalg.norm(b - a, axis=1)[:, None]
+    length = np.linalg.norm(b - a, axis=1)
+    u = (b - a) / length[:, None]
     n = np.column_stack([u[:, 1], -u[:, 0]])  # outward normals
-    start, end = a + radius * n, b + radius * n
+    trim_start, trim_end = np.zeros(len(edges)), np.zeros(len(edges))
     for j in range(len(edges)):  # vertex b_j joins edge j to edge k
         k = (j + 1) % len(edges)
         if u[j, 0] * u[k, 1] - u[j, 1] * u[k, 0] >= 0:  # convex (left turn): no bulge
             continue
-        # trim t along each edge, away from the vertex, so the cap is `radius` outside the other edge's line
-        end[j] -= u[j] * radius * (1 - n[j] @ n[k]) / (-u[j] @ n[k])
-        start[k] += u[k] * radius * (1 - n[k] @ n[j]) / (u[k] @ n[j])
+        # trim along each edge, away from the vertex, so the cap is `radius` outside the other edge's line
+        trim_end[j] = radius * (1 - n[j] @ n[k]) / (-u[j] @ n[k])
+        trim_start[k] = radius * (1 - n[k] @ n[j]) / (u[k] @ n[j])
+    trim_start, trim_end = np.minimum(trim_start, length / 2), np.minimum(trim_end, length / 2)
+    start = a + radius * n + trim_start[:, None] * u
+    end = b + radius * n - trim_end[:, None] * u
     return np.stack([start, end], axis=1)
 
 

@@ -1,6 +1,6 @@
 """Regenerate the paper's figures from our runs into one folder.
 
-    python scripts/figures.py --sr2l <run> [--iac <run>] --mc sr2l=<cell dir> pfm=<cell dir> [iac=<cell dir>] \
+    python scripts/figures.py --sr2l <run> --mc sr2l=<cell dir> pfm=<cell dir> [iac=<cell dir>] \
         --out outputs/report [--seed 1000000]
 
 Fig. 3 (escape sequence at three time steps) and Fig. 4 (LIDAR / boundary / state against the ray
@@ -14,25 +14,24 @@ import argparse
 import json
 from pathlib import Path
 
-from omegaconf import OmegaConf
 from stable_baselines3 import SAC
 
+from cep.config import load_run_config
 from cep.figures import (escape_gif, escape_sequence, monte_carlo_figure, read_episodes_csv, record_episode,
                          sensor_figure)
 
 
 def episode_figures(run: Path, out: Path, seed: int, max_tries: int = 50) -> dict:
     """Fig. 3, Fig. 4 and the GIF from the first escaping episode of the seed bank, from ``seed`` on."""
-    cfg = OmegaConf.load(run / "config.yaml")
-    from cep.config import Config
-
-    typed = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(Config), cfg))
+    typed = load_run_config(run)
     model = SAC.load(run / "model.zip", device="cpu")
     act = lambda obs, inner: model.predict(obs, deterministic=True)[0]  # noqa: E731
     for k in range(max_tries):
         episode = record_episode(typed.env_kwargs(), act, seed + k, snapshot_steps=(25,))
         if episode["info"]["is_success"] and 25 in episode["snapshots"]:
             break
+    else:
+        raise SystemExit(f"no escape lasting 25+ steps in seeds {seed}..{seed + max_tries - 1}: no Fig. 3 / 4 to draw")
     steps = episode["steps"]
     escape_sequence(episode["frames"], (25, 50, steps), out / "fig3_escape_sequence.png",
                     f"SR2L evader, seed {seed + k}: escaped after {steps} steps")

@@ -77,6 +77,8 @@ def test_ratios_map_to_pursuer_speeds_and_the_evader_sensor(v, r, vp_max, re):
     ("train.episodes=0", "train.episodes=0"),
     ("agent.sac.gamma=1.5", "agent.sac.gamma=1.5"),
     ("agent.sac.ent_coef=lots", "ent_coef"),
+    ("agent.scaffold.planner_reward=actual", "needs agent.scaffold.store_action=executed"),
+    ("env.start_size=0", "env.start_size=0.0"),
 ])
 def test_impossible_values_name_the_key_and_value(override, message):
     with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):

@@ -112,3 +112,18 @@ def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_
     again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0
     assert (tmp_path / "V1.0_R1.0_m10" / "evaluation.json").stat().st_mtime_ns == stamp  # skipped, not redone
+
+
+def test_a_run_is_evaluated_with_its_own_observation_model(tmp_path):
+    from cep.train import train
+
+    train(to_config(composed("debug=smoke", "env.n_rays=36", "env.ray_frame=heading")), tmp_path / "run")
+    result = evaluate(to_config(composed(f"model={tmp_path / 'run'}", "eval.episodes=3", "pursuers=10")),
+                      tmp_path / "eval")
+    assert result["env"]["n_rays"] == 36 and result["env"]["ray_frame"] == "heading"
+    assert result["env"]["n_pursuers"] == 10 and result["metrics"]["episodes"] == 3
+
+
+def test_a_start_region_without_room_for_pursuers_fails_at_start_up(tmp_path):
+    with pytest.raises(ConfigError, match="no room for pursuers"):
+        evaluate(to_config(composed("agent=pfm", "env.start_size=199")), tmp_path)

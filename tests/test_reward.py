@@ -122,3 +122,15 @@ def test_estimator_on_a_hand_built_situation():
     # the norm of the command is clipped, not its components: (1, 1) is full speed at 45 degrees
     assert predict_reward(sensed, np.array([1.0, 1.0]), boundary, params) == pytest.approx(
         -T_F1 * (1.5 - 1.5 / math.sqrt(2)))
+
+
+def test_estimator_agrees_with_the_env_when_a_move_both_escapes_and_is_caught():
+    # the evader steps out across x = 100 while a still pursuer waits on its path: capture wins
+    env = make(n_pursuers=0, escape_bonus=10.0, capture_penalty=5.0)
+    inner = env.unwrapped
+    env.reset(seed=0, options={"evader": [99.5, 0.0], "pursuers": [still_pursuer(99.9, 0.0)]})
+    action = np.array([1.0, 0.0])
+    predicted = predict_reward(inner.sensed, action, inner.boundary, inner.reward_params)
+    _, reward, terminated, _, info = env.step(action)
+    assert terminated and info["captured"] and not info["is_success"]
+    assert predicted == pytest.approx(reward, abs=1e-9) and reward < -5.0

@@ -158,8 +158,6 @@ def test_the_critic_comparator_uses_q_values():
 
 
 def test_sr2l_needs_a_dummy_vec_env():
-    from stable_baselines3.common.vec_env import SubprocVecEnv  # noqa: F401
-
     venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
     model = SR2L("MlpPolicy", venv, policy_kwargs={"net_arch": [8]})
     model.env = object()

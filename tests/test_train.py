@@ -122,9 +122,31 @@ def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path):
 
 
 def test_evaluations_during_training_use_the_actor_alone(tmp_path):
-    train(smoke_config("train.eval_every=1", "train.eval_episodes=4"), tmp_path)
+    from stable_baselines3 import SAC
+
+    from cep.evaluate import run_episodes, sb3_policy, seed_bank, summarise
+
+    cfg = smoke_config("train.eval_every=3", "train.eval_episodes=6")
+    train(cfg, tmp_path)
     evals = read_rows(tmp_path / "evals.csv")
-    assert [e["episode"] for e in evals] == [1, 2, 3]
-    for e in evals:
-        assert e["escape_rate"] + e["capture_rate"] + e["timeout_rate"] == pytest.approx(1.0)
-        assert e["escape_rate"] in (0.0, 0.25, 0.5, 0.75, 1.0)
+    assert [e["episode"] for e in evals] == [3]
+    # the same seeds, played again by the saved actor on its own, give the same figures
+    model = SAC.load(tmp_path / "model.zip", device="cpu")
+    again = summarise(run_episodes(cfg.env_kwargs(), sb3_policy(model), seed_bank(cfg.eval.seed, 6)))
+    for key in ("escape_rate", "capture_rate", "timeout_rate", "mean_reward_per_step"):
+        assert evals[0][key] == pytest.approx(again[key], abs=1e-12)
+
+
+def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch):
+    seen = []
+    original = train_mod.save_checkpoint
+
+    def recording(model, run_dir, rows):
+        seen.append((model.replay_buffer.pos, int(model.num_timesteps), len(rows)))
+        return original(model, run_dir, rows)
+
+    monkeypatch.setattr(train_mod, "save_checkpoint", recording)
+    train(smoke_config("train.episodes=3", "train.checkpoint_every=2"), tmp_path)
+    assert [s[2] for s in seen] == [2, 3]  # the mid-run checkpoint, then the final one
+    for pos, steps, _ in seen:
+        assert pos == steps  # one env, no wrap-around: one buffer row per env step

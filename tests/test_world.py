@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from cep.arena import Arena
-from cep.world import WALL_RADIUS, World, evader_velocity, wall_segments
+from cep.world import World, evader_velocity, wall_segments
 
 
 def test_wall_cores_sit_outside_the_edges_and_are_trimmed_at_reflex_vertices():
@@ -23,7 +23,6 @@ def test_substeps_keep_a_fast_pursuer_from_tunnelling():
         fast.step(np.array([[40.0, 0.0]]) if _ == 0 else fast.state()[1], np.zeros(2))
         assert fast.state()[0][0, 0] < 100.0
     assert fast.state()[1][0, 0] == pytest.approx(-40.0)
-    assert WALL_RADIUS > 0
 
 
 def test_evader_velocity_clips_the_norm_not_the_components():
@@ -39,3 +38,13 @@ def test_a_non_finite_body_state_stops_the_episode():
     world.step(np.array([[np.nan, 0.0]]), np.zeros(2))  # pymunk itself would carry the NaN on silently
     with pytest.raises(RuntimeError, match="non-finite"):
         world.state()
+
+
+def test_walls_are_never_reversed_in_a_narrow_notch():
+    # a 2 m wide, 80 m deep notch: its edges are shorter to trim than their reflex trims ask
+    edges = Arena.build([(-100, -100), (100, -100), (100, 100), (1, 100), (0, 20), (-1, 100), (-100, 100)]).edges
+    segs = wall_segments(edges, 2.0)
+    for (a, b), (core_a, core_b) in zip(edges, segs):
+        along = np.dot(core_b - core_a, b - a)
+        assert along >= -1e-9  # each wall core runs the same way as its edge (possibly a point)
+        assert max(np.linalg.norm(core_a - a), np.linalg.norm(core_b - b)) < np.linalg.norm(b - a) + 2.0 + 1e-9

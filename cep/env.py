@@ -78,8 +78,8 @@ class ConfinementEscapeEnv(gym.Env):
 
     ``terminated`` on escape (the evader leaves the arena, ``info["is_success"]``) or capture
     (a pursuer comes within ``capture_radius`` during the step, ``info["captured"]``; capture wins
-    a tie with escape). ``truncated`` after ``t_max`` steps (``info["timed_out"]``), by
-    gymnasium's ``TimeLimit`` when made with ``gymnasium.make``.
+    a tie with escape). ``truncated`` after ``t_max`` steps (``info["timed_out"]``): the env
+    truncates itself, and ``gymnasium.make`` wraps it in a ``TimeLimit`` of the same length.
 
     ## Arguments
 

@@ -96,9 +96,12 @@ def _nearest_point(px, py, a, e, inv_ee):
 
 
 @njit(cache=True)
-def _candidate_rays(ray_angles, offsets, distances, max_range, radius):
-    """Indices of the rays whose direction lies within asin(r / d) of a pursuer centre in range."""
-    n = ray_angles.shape[0]
+def _candidate_rays(directions, offsets, distances, max_range, radius):
+    """Indices of the rays whose direction lies within asin(r / d) of a pursuer centre in range.
+
+    Within the half-width means cos(angle to the centre) >= cos(asin(r / d)) = sqrt(1 - r^2 / d^2).
+    """
+    n = directions.shape[0]
     mask = np.zeros(n, dtype=np.bool_)
     for i in range(distances.shape[0]):
         d = distances[i]
@@ -107,11 +110,10 @@ def _candidate_rays(ray_angles, offsets, distances, max_range, radius):
         if d <= radius:  # the evader is inside this pursuer's body: every ray starts in it
             mask[:] = True
             break
-        half_width = math.asin(radius / d) + 1e-9
-        centre = math.atan2(offsets[i, 1], offsets[i, 0])
+        cx, cy = offsets[i, 0] / d, offsets[i, 1] / d
+        threshold = math.sqrt(1.0 - (radius / d) ** 2) - 1e-12
         for k in range(n):
-            gap = abs((ray_angles[k] - centre + math.pi) % (2 * math.pi) - math.pi)
-            if gap <= half_width:
+            if directions[k, 0] * cx + directions[k, 1] * cy >= threshold:
                 mask[k] = True
     return np.flatnonzero(mask)
 
@@ -128,8 +130,7 @@ def lidar_ranges(space: pymunk.Space, origin: np.ndarray, directions: np.ndarray
     z = np.full(len(directions), float(max_range))
     if not len(distances) or distances.min() > max_range + pursuer_radius:
         return z, 0
-    ray_angles = np.arctan2(directions[:, 1], directions[:, 0])
-    cast = _candidate_rays(ray_angles, offsets, distances, float(max_range), float(pursuer_radius))
+    cast = _candidate_rays(directions, offsets, distances, float(max_range), float(pursuer_radius))
     ox, oy = float(origin[0]), float(origin[1])
     query = space.segment_query_first
     for k in cast:

@@ -79,7 +79,10 @@ class SR2L(SAC):
     def _inner_envs(self):
         if not isinstance(self.env, DummyVecEnv):
             raise TypeError("SR2L reads each env's sensed state directly: train it on a DummyVecEnv")
-        return [env.unwrapped for env in self.env.envs]
+        cached = getattr(self, "_inner_cache", None)
+        if cached is None or cached[0] is not self.env:  # walking the wrappers every step costs ~1 us an env
+            self._inner_cache = cached = (self.env, [env.unwrapped for env in self.env.envs])
+        return cached[1]
 
     def _critic_values(self, scaled_actions: np.ndarray) -> np.ndarray:
         obs, _ = self.policy.obs_to_tensor(self._last_obs)
@@ -172,4 +175,5 @@ class SR2L(SAC):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f"]
+        return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f",
+                                                  "_inner_cache"]

@@ -20,7 +20,7 @@ import json
 import logging
 import math
 import time
-from dataclasses import dataclass, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
@@ -31,6 +31,7 @@ import cep
 from cep.config import Config, ConfigError, load_run_config
 from cep.env import ConfinementEscapeEnv
 from cep.planner import PotentialField
+from cep.records import write_rows
 
 log = logging.getLogger("cep.evaluate")
 RESULT_FILE = "evaluation.json"
@@ -191,10 +192,7 @@ def evaluate(cfg: Config, out_dir: str | Path) -> dict:
               "seed_bank": {"first_seed": cfg.eval.seed, "episodes": cfg.eval.episodes},
               "metrics": summarise(episodes), "wall_s": round(time.perf_counter() - start, 2), "env": env_kwargs}
     out_dir.mkdir(parents=True, exist_ok=True)
-    with open(out_dir / "episodes.csv", "w") as f:
-        f.write("seed,steps,escaped,captured,timed_out,total_reward\n")
-        for e in episodes:
-            f.write(f"{e.seed},{e.steps},{e.escaped},{e.captured},{e.timed_out},{e.total_reward!r}\n")
+    write_rows([asdict(e) for e in episodes], out_dir / "episodes.csv")
     tmp = out_dir / (RESULT_FILE + ".tmp")
     tmp.write_text(json.dumps(result, indent=2))
     tmp.replace(done)  # written last and atomically: its presence means the cell is complete

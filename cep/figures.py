@@ -5,7 +5,6 @@ Fig. 5 (convergence) is :func:`cep.plots.band_plot`, driven by ``scripts/converg
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -23,18 +22,18 @@ from cep.reward import boundary_levels, lidar_levels, state, time_factor  # noqa
 
 def record_episode(env_kwargs: dict, act: Callable, seed: int, snapshot_steps: Sequence[int] = ()) -> dict:
     """Play one episode; keep every frame, and the sensor readings at ``snapshot_steps`` (for Fig. 4)."""
+    from cep.rollout import play
+
     env = gym.make(cep.ENV_ID, render_mode="rgb_array", **env_kwargs)
     inner = env.unwrapped
-    obs, _ = env.reset(seed=seed)
-    frames, snapshots = [env.render()], {}
-    while True:
+    snapshots = {}
+
+    def snapshot(obs: np.ndarray) -> None:
         if inner.t in snapshot_steps:
             snapshots[inner.t] = sensor_snapshot(inner, obs)
-        obs, _, terminated, truncated, info = env.step(act(obs, inner))
-        frames.append(env.render())
-        if terminated or truncated:
-            break
-    return {"frames": frames, "snapshots": snapshots, "info": info, "steps": inner.t}
+
+    result = play(env, lambda obs: act(obs, inner), seed, before_step=snapshot)
+    return {"frames": result["frames"], "snapshots": snapshots, "info": result["info"], "steps": inner.t}
 
 
 def sensor_snapshot(inner, obs: np.ndarray) -> dict:
@@ -78,12 +77,6 @@ def sensor_figure(snapshot: dict, path: str | Path) -> Path:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
-
-
-def read_episodes_csv(path: str | Path) -> list[dict]:
-    with open(path) as f:
-        return [{"seed": int(r["seed"]), "steps": int(r["steps"]), "escaped": r["escaped"] == "True",
-                 "total_reward": float(r["total_reward"])} for r in csv.DictReader(f)]
 
 
 def per_block(episodes: list[dict], block: int = 100) -> tuple[np.ndarray, np.ndarray]:

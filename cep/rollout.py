@@ -23,12 +23,18 @@ from cep.planner import PotentialField
 from cep.render import write_gif
 
 
-def play(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], seed: int, frames: bool = True) -> dict:
-    """Run one episode with ``act(obs) -> action``; returns the outcome and, if asked, the frames."""
+def play(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], seed: int, frames: bool = True,
+         before_step: Callable[[np.ndarray], None] | None = None) -> dict:
+    """Run one episode with ``act(obs) -> action``; returns the outcome and, if asked, the frames.
+
+    ``before_step(obs)`` runs before each step (e.g. to record what the sensors read then).
+    """
     obs, _ = env.reset(seed=seed)
     images = [env.render()] if frames else []
     total, steps = 0.0, 0
     while True:
+        if before_step is not None:
+            before_step(obs)
         obs, reward, terminated, truncated, info = env.step(act(obs))
         total += reward
         steps += 1
@@ -38,7 +44,7 @@ def play(env: gym.Env, act: Callable[[np.ndarray], np.ndarray], seed: int, frame
             break
     outcome = {"seed": seed, "steps": steps, "escaped": info["is_success"], "captured": info["captured"],
                "timed_out": info["timed_out"], "mean_reward_per_step": total / steps}
-    return {"outcome": outcome, "frames": images}
+    return {"outcome": outcome, "frames": images, "info": info}
 
 
 def _parse_env_overrides(items: list[str]) -> dict:

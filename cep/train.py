@@ -15,7 +15,6 @@ library entry point; ``main`` is the thin Hydra layer.
 
 from __future__ import annotations
 
-import csv
 import json
 import logging
 import sys
@@ -30,6 +29,7 @@ import cep
 from cep.config import Config, ConfigError, exit_with_config_error, load_run_config, register_configs, to_config
 from cep.evaluate import check_environment, planner_policy, run_episodes, sb3_policy, seed_bank, summarise
 from cep.plots import training_curve
+from cep.records import read_rows, write_rows
 
 log = logging.getLogger("cep.train")
 
@@ -174,30 +174,6 @@ def save_checkpoint(model, run_dir: Path, rows: list[dict]) -> Path:
 
 def write_episodes(rows: list[dict], path: Path) -> None:
     write_rows(rows, path, EPISODE_FIELDS)
-
-
-def write_rows(rows: list[dict], path: Path, first_fields: list[str] = ()) -> None:
-    if not rows:
-        return
-    fields = list(first_fields) + [k for k in rows[0] if k not in first_fields]
-    with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(rows)
-
-
-def read_rows(path: Path) -> list[dict]:
-    """Rows of a csv written by :func:`write_rows`, with bools and numbers parsed."""
-    def parse(v: str):
-        if v in ("True", "False"):
-            return v == "True"
-        try:
-            return int(v)
-        except ValueError:
-            return float(v)
-
-    with open(path) as f:
-        return [{k: parse(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
 
 
 def evaluate_run(cfg: Config, env_kwargs: dict, model=None) -> dict:

@@ -22,7 +22,7 @@ import numpy as np
 
 from cep.plots import band_plot
 from cep.report import convergence_episode, first_episode_reaching
-from cep.train import read_rows
+from cep.records import read_rows
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -17,8 +17,8 @@ from pathlib import Path
 from stable_baselines3 import SAC
 
 from cep.config import load_run_config
-from cep.figures import (escape_gif, escape_sequence, monte_carlo_figure, read_episodes_csv, record_episode,
-                         sensor_figure)
+from cep.figures import escape_gif, escape_sequence, monte_carlo_figure, record_episode, sensor_figure
+from cep.records import read_rows
 
 
 def episode_figures(run: Path, out: Path, seed: int, max_tries: int = 50) -> dict:
@@ -54,7 +54,7 @@ def main(argv=None) -> None:
         runs = {}
         for item in args.mc:
             agent, _, folder = item.partition("=")
-            runs[agent.upper()] = read_episodes_csv(Path(folder) / "episodes.csv")
+            runs[agent.upper()] = read_rows(Path(folder) / "episodes.csv")
         monte_carlo_figure(runs, args.out / "fig6_monte_carlo.png")
         report["monte_carlo"] = sorted(runs)
     print(json.dumps(report))

@@ -6,7 +6,8 @@ from pathlib import Path
 import pytest
 
 from cep import train as train_mod
-from cep.train import Interrupted, read_rows, train
+from cep.records import read_rows
+from cep.train import Interrupted, train
 from test_config import composed, to_config
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,0 +1,35 @@
+"""Tables of rows as csv files: episodes, evaluations. Written and read back with their types."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Sequence
+
+
+def write_rows(rows: Sequence[dict], path: str | Path, first_fields: Sequence[str] = ()) -> None:
+    """``rows`` (dicts sharing their first row's keys) as a csv; ``first_fields`` lead the columns."""
+    if not rows:
+        return
+    fields = list(first_fields) + [k for k in rows[0] if k not in first_fields]
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def read_rows(path: str | Path) -> list[dict]:
+    """Rows of a csv written by :func:`write_rows`, with bools and numbers parsed (empty cells dropped)."""
+    def parse(v: str):
+        if v in ("True", "False"):
+            return v == "True"
+        try:
+            return int(v)
+        except ValueError:
+            try:
+                return float(v)
+            except ValueError:
+                return v
+
+    with open(path) as f:
+        return [{k: parse(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]

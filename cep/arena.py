@@ -17,7 +17,6 @@ import shapely
 from shapely.geometry import Polygon, box, shape
 from shapely.validation import explain_validity
 
-ARENA_KINDS = ("rectangle", "regular_polygon", "circle", "l_shape", "star", "vertices", "file")
 
 
 def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
@@ -134,12 +133,10 @@ def build_polygon(spec: str | Polygon | Sequence[Sequence[float]] | Mapping[str,
     elif isinstance(spec, Mapping):
         params = dict(spec)
         kind = params.pop("kind", None)
-        builders = {"rectangle": rectangle, "regular_polygon": regular_polygon, "circle": circle,
-                    "l_shape": l_shape, "star": star, "vertices": from_vertices, "file": from_file}
-        if kind not in builders:
+        if kind not in ARENA_KINDS:
             raise ValueError(f"unknown arena kind {kind!r}; choose one of {list(ARENA_KINDS)}")
         try:
-            poly = builders[kind](**params)
+            poly = ARENA_KINDS[kind](**params)
         except TypeError as err:
             raise ValueError(f"arena kind {kind!r}: bad parameters {sorted(params)}: {err}") from None
     else:
@@ -147,6 +144,10 @@ def build_polygon(spec: str | Polygon | Sequence[Sequence[float]] | Mapping[str,
     validate_polygon(poly)
     return shapely.geometry.polygon.orient(poly, sign=1.0)  # counter-clockwise: outward normals known
 
+
+#: kind -> builder, the ``kind`` of a mapping given to :func:`build_polygon`
+ARENA_KINDS = {"rectangle": rectangle, "regular_polygon": regular_polygon, "circle": circle, "l_shape": l_shape,
+               "star": star, "vertices": from_vertices, "file": from_file}
 
 PRESETS: dict[str, dict[str, Any]] = {
     "rect200": {"kind": "rectangle", "width": 200.0, "height": 200.0},

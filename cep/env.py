@@ -191,7 +191,7 @@ class ConfinementEscapeEnv(gym.Env):
         self.evader_path = [self._evader_pos]
         self._update_geometry()
         obs = self._observe()
-        return obs, self._info(escaped=False, captured=False)
+        return obs, self._info(escaped=False, captured=False, timed_out=False)
 
     def step(self, action):
         if self.world is None or self._done:
@@ -224,7 +224,7 @@ class ConfinementEscapeEnv(gym.Env):
         terminated = escaped or captured
         timed_out = (not terminated) and self.t >= self.t_max
         self._done = terminated or timed_out
-        return obs, float(reward), terminated, timed_out, self._info(escaped, captured)
+        return obs, float(reward), terminated, timed_out, self._info(escaped, captured, timed_out)
 
     # -- sensing -------------------------------------------------------------------------------
     def _update_geometry(self) -> None:
@@ -254,8 +254,7 @@ class ConfinementEscapeEnv(gym.Env):
         """What the evader senses now: the input of the planner and of SR2L's reward estimator."""
         return self._sensed
 
-    def _info(self, escaped: bool, captured: bool) -> dict:
-        timed_out = not (escaped or captured) and self.t >= self.t_max
+    def _info(self, escaped: bool, captured: bool, timed_out: bool) -> dict:
         return {
             "is_success": bool(escaped),
             "captured": bool(captured),

@@ -35,7 +35,7 @@ def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.n
     ax.plot(sx, sy, color="grey", lw=0.8, ls=":", zorder=1)
 
     p, e = env._pursuer_pos, env._evader_pos
-    chasing = env._chasing if len(env._chasing) == len(p) else np.zeros(len(p), bool)
+    chasing = env._chasing  # one flag per pursuer, from reset on
     ax.add_collection(PatchCollection([Circle(c, r) for c, r in zip(p, env.sensing_radii)],
                                       facecolor="none", edgecolor=np.where(chasing, "red", "#e8a0a0"),
                                       linewidth=0.7, zorder=2))

@@ -84,11 +84,14 @@ class SR2L(SAC):
             self._inner_cache = cached = (self.env, [env.unwrapped for env in self.env.envs])
         return cached[1]
 
-    def _critic_values(self, scaled_actions: np.ndarray) -> np.ndarray:
+    def _critic_values(self, *actions: np.ndarray) -> list[np.ndarray]:
+        """min twin Q(s, a) of the current observations for each batch of (unscaled) actions, in one critic call."""
         obs, _ = self.policy.obs_to_tensor(self._last_obs)
+        scaled = np.concatenate([self.policy.scale_action(a) for a in actions])
         with th.no_grad():
-            q = th.cat(self.critic(obs, th.as_tensor(scaled_actions, dtype=th.float32, device=self.device)), dim=1)
-        return q.min(dim=1).values.cpu().numpy()
+            q = th.cat(self.critic(obs.repeat(len(actions), 1),
+                                   th.as_tensor(scaled, dtype=th.float32, device=self.device)), dim=1)
+        return list(q.min(dim=1).values.cpu().numpy().reshape(len(actions), -1))
 
     def choose(self, actor_action: np.ndarray) -> tuple[np.ndarray, ScaffoldChoice]:
         """Algorithm 1 for one batch of actor actions: the executed actions and the decision.
@@ -106,8 +109,7 @@ class SR2L(SAC):
             r_r[i] = predict_reward(sensed, actor_action[i], env.boundary, env.reward_params)
             r_p[i] = predict_reward(sensed, planner_action[i], env.boundary, env.reward_params)
         if self.scaffold.comparator == "critic":
-            score_r = self._critic_values(self.policy.scale_action(actor_action))
-            score_p = self._critic_values(self.policy.scale_action(planner_action))
+            score_r, score_p = self._critic_values(actor_action, planner_action)
         else:
             score_r, score_p = r_r, r_p
         eps, beta = self.scaffold.epsilon, self.scaffold.beta

@@ -147,9 +147,12 @@ def test_the_critic_comparator_uses_q_values():
     model.env.set_options({"evader": [50.0, 0.0]})  # options hold for one reset only
     model._last_obs = model.env.reset()
     actor = np.array([[-1.0, 0.0]], dtype=np.float32)
-    q_actor = model._critic_values(actor)
+    q_actor, = model._critic_values(actor)
     planner_action = np.array([[1.0, 0.0]], dtype=np.float32)  # straight at the east wall
-    q_planner = model._critic_values(planner_action)
+    q_planner, = model._critic_values(planner_action)
+    both = model._critic_values(actor, planner_action)  # one batched call gives the same values
+    np.testing.assert_allclose(both[0], q_actor, rtol=1e-6)
+    np.testing.assert_allclose(both[1], q_planner, rtol=1e-6)
     executed, choice = model.choose(actor)
     assert choice.takeover[0] == (q_actor[0] < q_planner[0])
     np.testing.assert_allclose(choice.d_f, percentage_difference(q_actor, q_planner, 1e-6), rtol=1e-5)

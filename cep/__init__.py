@@ -1,13 +1,15 @@
 """cep: the confinement escape problem and SR2L (scaffolding reflection in RL), reproducible.
 
-Importing ``cep`` registers ``"cep/ConfinementEscape-v0"`` with gymnasium.
+Four floors, imports pointing down only: :mod:`cep.sim` (the game) <- :mod:`cep.agents` (who acts)
+<- :mod:`cep.runs` (training and evaluation runs) <- :mod:`cep.analysis` (tables and figures).
+Importing ``cep`` registers ``"cep/ConfinementEscape-v0"`` with gymnasium and nothing else.
 """
 
 import gymnasium as gym
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 ENV_ID = "cep/ConfinementEscape-v0"
 
 if ENV_ID not in gym.registry:
-    gym.register(id=ENV_ID, entry_point="cep.env:make_env")
+    gym.register(id=ENV_ID, entry_point="cep.sim.env:make_env")

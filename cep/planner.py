@@ -1,64 +1,9 @@
-"""The potential field method (PFM, paper Eq. F_net): the SR2L scaffold and a baseline agent.
+"""Deprecated alias of :mod:`cep.agents.planner` (kept for one release)."""
 
-It sees only what the evader senses (a :class:`cep.reward.Sensed`): the pursuers within ``R_e``
-and the nearest boundary point. No torch, no SB3.
-"""
+import warnings
 
-from __future__ import annotations
+from cep.agents.planner import *  # noqa: F401,F403
+from cep.agents.planner import PotentialField  # noqa: F401
 
-from dataclasses import dataclass
-
-import math
-
-import numpy as np
-from numba import njit
-
-from cep.reward import Sensed
-
-_EPS = 1e-9
-
-
-@dataclass(frozen=True)
-class PotentialField:
-    """F = sum_i (k_p / d_i^2) d_hat_i + (k_b / d_b^2) d_hat_b; the action is F's direction at full speed.
-
-    ``d_hat_i`` points away from pursuer i, ``d_hat_b`` towards the nearest boundary point.
-    """
-
-    k_p: float = 1.0
-    k_b: float = 1.0
-
-    def __post_init__(self):
-        for name in ("k_p", "k_b"):
-            value = getattr(self, name)
-            if not (np.isfinite(value) and value >= 0):
-                raise ValueError(f"PotentialField: {name} must be a finite number >= 0, got {value!r}")
-
-    def force(self, sensed: Sensed) -> np.ndarray:
-        """Eq. (F_net) at the evader's position."""
-        fx, fy = _net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
-                            self.k_p, self.k_b)
-        return np.array((fx, fy))
-
-    def action(self, sensed: Sensed) -> np.ndarray:
-        """Unit-norm velocity command along F (float32, in the env's action space)."""
-        fx, fy = _net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
-                            self.k_p, self.k_b)
-        norm = math.hypot(fx, fy)
-        if norm < _EPS:
-            return np.zeros(2, dtype=np.float32)
-        return np.array((fx / norm, fy / norm), dtype=np.float32)
-
-
-@njit(cache=True)
-def _net_force(evader, pursuers, boundary_point, k_p, k_b):
-    """Eq. (F_net): F = sum_i (k_p / d_i^2) d_hat_i + (k_b / d_b^2) d_hat_b."""
-    bx, by = boundary_point[0] - evader[0], boundary_point[1] - evader[1]
-    d_b = max(math.hypot(bx, by), _EPS)
-    fx, fy = k_b / d_b**3 * bx, k_b / d_b**3 * by  # (k_b / d_b^2) * (to_boundary / d_b)
-    for i in range(pursuers.shape[0]):
-        ax, ay = evader[0] - pursuers[i, 0], evader[1] - pursuers[i, 1]
-        d = max(math.hypot(ax, ay), _EPS)
-        fx += k_p / d**3 * ax  # (k_p / d^2) * (away / d)
-        fy += k_p / d**3 * ay
-    return fx, fy
+warnings.warn("cep.planner moved to cep.agents.planner; the alias goes in the next release", DeprecationWarning,
+              stacklevel=2)

@@ -20,8 +20,8 @@ import gymnasium as gym
 import numpy as np
 
 import cep
-from cep.planner import PotentialField
-from cep.reward import predict_reward
+from cep.agents.planner import PotentialField
+from cep.sim.reward import predict_reward
 
 
 def steps_per_second(env: gym.Env, policy: str, steps: int, seed: int) -> dict:

@@ -18,25 +18,23 @@ import time
 import numpy as np
 import torch
 
-from cep.config import Config
-from cep.sr2l import SR2L
-from cep.train import make_vec_env
+from cep.runs.config import TrainRun
+from cep.runs.train import build_model, make_vec_env
 
 
 def scaffold_vs_step(steps: int, seed: int) -> dict:
-    cfg = Config()
-    venv = make_vec_env(cfg, cfg.env_kwargs(), seed)
-    model = SR2L("MlpPolicy", venv, seed=seed, policy_kwargs={"net_arch": [64, 64]}, buffer_size=1000)
+    cfg = TrainRun(seed=seed)
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
     rng = np.random.default_rng(seed)
-    venv.reset()
+    model.env.reset()
     t_step = t_scaffold = 0.0
     takeovers = 0
     for _ in range(steps):
         actor = rng.uniform(-1, 1, size=(1, 2)).astype(np.float32)
         t0 = time.perf_counter()
-        executed, choice = model.choose(actor)
+        choice = model.choose(actor)
         t1 = time.perf_counter()
-        venv.step(executed)
+        model.env.step(choice.executed)
         t2 = time.perf_counter()
         t_scaffold += t1 - t0
         t_step += t2 - t1
@@ -47,13 +45,10 @@ def scaffold_vs_step(steps: int, seed: int) -> dict:
 
 
 def training_throughput(agent: str, steps: int, seed: int) -> dict:
-    from stable_baselines3 import SAC
-
-    cfg = Config()
-    venv = make_vec_env(cfg, cfg.env_kwargs(), seed)
-    kwargs = dict(policy="MlpPolicy", env=venv, seed=seed, learning_starts=200, buffer_size=steps + 10,
-                  policy_kwargs={"net_arch": [64, 64]}, gamma=cfg.agent.sac.gamma)
-    model = SR2L(**kwargs) if agent == "sr2l" else SAC(**kwargs)
+    cfg = TrainRun(seed=seed)
+    cfg.agent.name = agent
+    cfg.agent.sac.learning_starts, cfg.agent.sac.buffer_size = 200, steps + 10
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
     start = time.perf_counter()
     model.learn(total_timesteps=steps)
     elapsed = time.perf_counter() - start

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from cep.report import collect_cells, table1_rows, write_table1
+from cep.analysis.report import collect_cells, table1_rows, write_table1
 
 
 def main(argv=None) -> None:
@@ -22,10 +22,10 @@ def main(argv=None) -> None:
     for item in args.sweep:
         agent, sep, folder = item.partition("=")
         if not sep:
-            raise SystemExit(f"--sweep expects AGENT=DIR, got {item!r}")
+            parser.error(f"--sweep expects AGENT=DIR, got {item!r}")
         results[agent] = collect_cells(folder)
         if not results[agent]:
-            raise SystemExit(f"no evaluation.json under {folder}")
+            parser.error(f"no evaluation.json under {folder}")
     rows = table1_rows(results)
     csv_path, md_path = write_table1(rows, args.out)
     print(json.dumps({"csv": str(csv_path), "md": str(md_path),

@@ -1,25 +1,76 @@
-import math
+"""Shared fixtures: the registered env, exact pursuer set-ups, composed run configs, the repository paths."""
+
+from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 import pytest
 
 import cep
 
-
-def make(**kwargs):
-    """The registered env (with its wrappers); ``.unwrapped`` reaches the simulator."""
-    return gym.make(cep.ENV_ID, **kwargs)
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def still_pursuer(x, y, heading=0.0, speed=0.0, sensing_radius=0.0):
-    """A pursuer option dict; with sensing_radius 0 it never chases."""
-    return {"position": [x, y], "heading": heading, "speed": speed, "sensing_radius": sensing_radius}
+@pytest.fixture(scope="session")
+def root() -> Path:
+    """The repository root (commands run from there)."""
+    return ROOT
 
 
 @pytest.fixture
-def empty_rect():
-    return make(n_pursuers=0)
+def make_env():
+    """``make_env(**kwargs)``: the registered env (with its wrappers); ``.unwrapped`` reaches the simulator."""
+    return lambda **kwargs: gym.make(cep.ENV_ID, **kwargs)
 
 
-__all__ = ["make", "still_pursuer", "math", "np"]
+@pytest.fixture
+def still_pursuer():
+    """``still_pursuer(x, y, heading=0, speed=0, sensing_radius=0)``: a pursuer reset option; radius 0 never chases."""
+    def pursuer(x, y, heading=0.0, speed=0.0, sensing_radius=0.0):
+        return {"position": [x, y], "heading": heading, "speed": speed, "sensing_radius": sensing_radius}
+    return pursuer
+
+
+@pytest.fixture(scope="session")
+def compose_raw():
+    """``compose_raw(*overrides, entry="train")``: the Hydra-composed (untyped) config of an entry point."""
+    from hydra import compose, initialize_config_dir
+
+    from cep.runs.config import CONF_DIR, register_configs
+
+    register_configs()
+
+    def composed(*overrides, entry="train", hydra=False):
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            return compose(entry, overrides=list(overrides), return_hydra_config=hydra)
+    return composed
+
+
+@pytest.fixture(scope="session")
+def compose(compose_raw):
+    """``compose(*overrides, entry="train")``: the typed, checked run config (TrainRun or EvaluateRun)."""
+    from cep.runs.config import to_config
+
+    return lambda *overrides, entry="train": to_config(compose_raw(*overrides, entry=entry))
+
+
+@pytest.fixture(scope="session")
+def smoke(compose):
+    """``smoke(*overrides)``: the typed config of a ``debug=smoke`` training run."""
+    return lambda *overrides: compose("debug=smoke", *overrides)
+
+
+@pytest.fixture
+def fixed_actor():
+    """``fixed_actor(action)``: an SR2L model class whose deterministic actor always says ``action``."""
+    import numpy as np
+
+    from cep.agents.sr2l import SR2L
+
+    def make_class(action):
+        class FixedActor(SR2L):
+            actor_action = np.asarray(action, dtype=np.float32)
+
+            def predict(self, observation, state=None, episode_start=None, deterministic=False):
+                return np.tile(self.actor_action, (len(observation), 1)), None
+        return FixedActor
+    return make_class

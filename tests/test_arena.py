@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from cep.arena import Arena, build_polygon, from_file
+from cep.sim.arena import PRESETS, Arena, build_polygon, from_file
 
 
 def test_presets_have_their_analytic_areas():
@@ -53,11 +53,12 @@ def test_start_region_must_be_wholly_inside():
 @pytest.mark.parametrize("spec, message", [
     ("octagon", "unknown arena"),
     ({"kind": "blob"}, "unknown arena kind"),
-    ({"kind": "rectangle", "width": -5}, "width must be a positive"),
+    ({"kind": "rectangle", "width": -5}, "width=-5: must be a finite number > 0"),
     ({"kind": "rectangle", "depth": 5}, "bad parameters"),
     ({"kind": "l_shape", "size": 100, "notch": 150}, "notch"),
     ({"kind": "star", "inner_radius": 120}, "inner_radius"),
-    ({"kind": "regular_polygon", "n_sides": 2, "radius": 10}, "n_sides"),
+    ({"kind": "regular_polygon", "n_sides": 2, "radius": 10}, "n_sides=2: must be an integer >= 3"),
+    ({"kind": "circle", "resolution": 2}, "resolution=2: must be an integer >= 3"),
 ])
 def test_bad_arena_parameters_are_named(spec, message):
     with pytest.raises(ValueError, match=message):
@@ -104,8 +105,6 @@ def test_pursuer_samples_avoid_the_start_region_and_the_walls():
 
 
 def test_every_preset_builds_and_holds_the_start_region():
-    from cep.arena import PRESETS
-
     for name in PRESETS:
         arena = Arena.build(name)
         assert arena.polygon.contains(arena.start), name

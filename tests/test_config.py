@@ -1,124 +1,184 @@
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
-from hydra import compose, initialize_config_dir
+import yaml
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
 
-from cep.config import Config, ConfigError, register_configs, to_config
+from cep.agents.sr2l import Scaffold
+from cep.runs.config import CONF_DIR, ConfigError, EvaluateRun, TrainRun, check_environment, load_run_config, \
+    save_run_config
+from cep.sim.env import ConfinementEscapeEnv
 
-ROOT = Path(__file__).resolve().parents[1]
-CONF = ROOT / "conf"
-register_configs()
-
-
-def composed(*overrides):
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        return compose("config", overrides=list(overrides))
+#: the experiments made for cep.evaluate; every other one is a training experiment
+EVALUATE_EXPERIMENTS = {"table1", "generalisation"}
 
 
 def options(group):
-    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
 
 
 @pytest.mark.parametrize("arena", [a for a in options("arena") if a != "file"])
-def test_every_arena_composes_and_builds(arena):
-    cfg = to_config(composed(f"arena={arena}"))
-    from cep.env import ConfinementEscapeEnv
-
-    env = ConfinementEscapeEnv(**cfg.env_kwargs())
+def test_every_arena_composes_and_builds(arena, compose):
+    env = ConfinementEscapeEnv(**compose(f"arena={arena}").env_kwargs())
     assert env.arena.polygon.area > 0
 
 
-def test_the_file_arena_needs_a_path_and_reads_it(tmp_path):
-    with pytest.raises(Exception, match="path"):
-        to_config(composed("arena=file"))
+def test_the_file_arena_needs_a_path_and_reads_it(tmp_path, compose):
+    with pytest.raises(ConfigError, match="arena kind 'file' needs arena.path"):
+        compose("arena=file")
     wkt = tmp_path / "square.wkt"
     wkt.write_text("POLYGON ((-80 -80, 80 -80, 80 80, -80 80, -80 -80))")
-    cfg = to_config(composed("arena=file", f"arena.path={wkt}"))
+    cfg = compose("arena=file", f"arena.path={wkt}")
     assert cfg.env_kwargs()["arena"] == {"kind": "file", "path": str(wkt)}
 
 
 @pytest.mark.parametrize("group", ["agent", "ratios", "experiment", "debug"])
-def test_every_option_of_every_group_composes(group):
+def test_every_option_of_every_group_composes_with_its_entry_point(group, compose):
     assert options(group), f"conf/{group} is empty"
     for name in options(group):
-        cfg = to_config(composed(f"{group}={name}"))
-        assert isinstance(cfg, Config)
+        entry = "evaluate" if group == "experiment" and name in EVALUATE_EXPERIMENTS else "train"
+        cfg = compose(f"{group}={name}", entry=entry)
+        assert isinstance(cfg, TrainRun if entry == "train" else EvaluateRun), name
 
 
-def test_defaults_are_the_papers_environment():
-    cfg = to_config(composed())
+def test_experiments_override_the_agent_group_rather_than_its_name():
+    for path in (CONF_DIR / "experiment").glob("*.yaml"):
+        data = yaml.safe_load(path.read_text()) or {}
+        assert "name" not in data.get("agent", {}), f"{path.name} re-sets agent.name; override /agent instead"
+        if "scaffold" in data.get("agent", {}):
+            assert "override /agent: sr2l" in data.get("defaults", []) or \
+                {"override /agent": "sr2l"} in data.get("defaults", []), path.name
+
+
+def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
+    assert compose("experiment=ablation_beta0").agent.scaffold.beta == 0.0
+    with pytest.raises(ConfigError, match="agent.scaffold.beta=0.0: SR2L's scaffold; agent=iac has none"):
+        compose("agent=iac", "experiment=ablation_beta0")  # the command line's agent wins over the experiment's
+    with pytest.raises(ConfigError, match="agent.scaffold.comparator='critic'"):
+        compose("agent=pfm", "agent.scaffold.comparator=critic")
+
+
+def test_the_table1_sweep_is_the_papers_grid(compose_raw):
+    from cep.analysis.report import paper_table1
+
+    cfg = compose_raw("experiment=table1", entry="evaluate", hydra=True)
+    params = cfg.hydra.sweeper.params
+    pursuers = [int(m) for m in params.pursuers.split(",")]
+    ratios = [compose_raw(f"ratios={r}", entry="evaluate") for r in params.ratios.split(",")]
+    grid = {(float(r.speed_ratio), float(r.sensing_ratio), m) for r in ratios for m in pursuers}
+    assert grid == set(paper_table1())
+
+
+def test_defaults_are_the_papers_environment(compose):
+    cfg = compose()
     kw = cfg.env_kwargs()
     assert cfg.agent.name == "sr2l" and cfg.pursuers == 30 and cfg.torch_threads == 1
     assert (kw["evader_max_speed"], kw["pursuer_min_speed"], kw["pursuer_max_speed"]) == (15.0, 5.0, 10.0)
     assert (kw["evader_sensing_radius"], kw["pursuer_sensing_radius"]) == (15.0, 10.0)
     assert (kw["dt"], kw["t_max"], kw["n_rays"], kw["capture_radius"]) == (0.1, 300, 72, 1.0)
+    assert cfg.eval.policy == "deployed" and cfg.agent.scaffold == Scaffold()
+
+
+def test_each_entry_point_has_only_its_own_keys(compose_raw):
+    assert "resume" in compose_raw() and "model" not in compose_raw()
+    assert "model" in compose_raw(entry="evaluate") and "resume" not in compose_raw(entry="evaluate")
+    assert "train" not in compose_raw(entry="evaluate")
+    with pytest.raises(ConfigCompositionException):
+        compose_raw("model=x")
+    with pytest.raises(ConfigCompositionException):
+        compose_raw("train.episodes=3", entry="evaluate")
 
 
 @pytest.mark.parametrize("v, r, vp_max, re", [(1, 1, 15.0, 10.0), (2, 2, 7.5, 20.0), (1.5, 1.5, 10.0, 15.0)])
-def test_ratios_map_to_pursuer_speeds_and_the_evader_sensor(v, r, vp_max, re):
-    kw = to_config(composed(f"speed_ratio={v}", f"sensing_ratio={r}")).env_kwargs()
+def test_ratios_map_to_pursuer_speeds_and_the_evader_sensor(v, r, vp_max, re, compose):
+    kw = compose(f"speed_ratio={v}", f"sensing_ratio={r}").env_kwargs()
     assert kw["pursuer_max_speed"] == pytest.approx(vp_max) and kw["pursuer_min_speed"] == pytest.approx(vp_max / 2)
     assert kw["evader_sensing_radius"] == pytest.approx(re) and kw["evader_max_speed"] == 15.0
 
 
 @pytest.mark.parametrize("override, message", [
-    ("pursuers=-3", "pursuers=-3"),
-    ("agent.scaffold.beta=150", "agent.scaffold.beta=150.0"),
+    ("pursuers=-3", "pursuers=-3: must be an integer >= 0"),
+    ("agent.scaffold.beta=150", r"agent.scaffold.beta=150.0: must be a finite number in [0, 100]"),
     ("agent.scaffold.beta=-1", "agent.scaffold.beta=-1.0"),
-    ("env.pursuer_min_speed_fraction=1.5", "Vp_min <= Vp_max"),
-    ("speed_ratio=0", "speed_ratio=0.0"),
-    ("agent.scaffold.comparator=oracle", "comparator"),
-    ("agent.name=ppo", "agent.name='ppo'"),
-    ("train.episodes=0", "train.episodes=0"),
+    ("env.pursuer_min_speed_fraction=1.5", "env.pursuer_min_speed_fraction=1.5: must be a finite number in (0, 1]"),
+    ("speed_ratio=0", "speed_ratio=0.0: must be a finite number > 0"),
+    ("agent.scaffold.comparator=oracle", "agent.scaffold.comparator='oracle': must be one of estimator, critic"),
+    ("agent.name=ppo", "agent.name='ppo': must be one of iac, sr2l, pfm"),
+    ("train.episodes=0", "train.episodes=0: must be an integer >= 1"),
     ("agent.sac.gamma=1.5", "agent.sac.gamma=1.5"),
-    ("agent.sac.ent_coef=lots", "ent_coef"),
-    ("agent.scaffold.planner_reward=actual", "needs agent.scaffold.store_action=executed"),
-    ("env.start_size=0", "env.start_size=0.0"),
+    ("agent.sac.ent_coef=lots", "agent.sac.ent_coef='lots'"),
+    ("agent.scaffold.planner_reward=actual", "needs store_action=executed"),
+    ("agent.planner.k_p=-1", "agent.planner.k_p=-1.0: must be a finite number >= 0"),
+    ("eval.policy=both", "eval.policy='both': must be one of deployed, actor"),
 ])
-def test_impossible_values_name_the_key_and_value(override, message):
-    with pytest.raises(ConfigError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        to_config(composed(override))
+def test_impossible_values_name_the_key_and_value(override, message, compose):
+    with pytest.raises(ConfigError) as err:
+        compose(override)
+    assert message in str(err.value)
 
 
-def test_unknown_keys_and_wrong_types_fail_at_composition():
+@pytest.mark.parametrize("override, key", [
+    ("env.start_size=0", "env.start_size=0.0"),
+    ("env.dt=-1", "env.dt=-1.0"),
+    ("pursuers=5", None),
+    ("arena.width=-5", "arena.width=-5.0: must be a finite number > 0"),
+    ("env.start_center=[95,0]", "arena="),
+])
+def test_the_start_up_check_names_the_config_key(override, key, compose):
+    cfg = compose(override)
+    if key is None:
+        assert check_environment(cfg)["n_pursuers"] == 5
+        return
+    with pytest.raises(ConfigError) as err:
+        check_environment(cfg)
+    assert str(err.value).startswith(key), str(err.value)
+
+
+def test_unknown_keys_and_wrong_types_fail_at_composition(compose_raw):
     with pytest.raises(ConfigCompositionException) as err:
-        composed("agent.scaffold.bta=3")
+        compose_raw("agent.scaffold.bta=3")
     assert isinstance(err.value.__cause__, ConfigAttributeError) and "bta" in str(err.value.__cause__)
     with pytest.raises(ConfigCompositionException) as err:
-        composed("pursuers=abc")
+        compose_raw("pursuers=abc")
     assert isinstance(err.value.__cause__, ValidationError) and "pursuers" in str(err.value.__cause__)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("override, message", [
     ("pursuers=-3", "pursuers=-3"),
     ("agent.scaffold.bta=3", "bta"),
     ("pursuers=many", "pursuers"),
-    ("arena.width=-5", "width must be a positive"),
+    ("arena.width=-5", "arena.width=-5.0: must be a finite number > 0"),
 ])
-def test_the_command_line_fails_fast_with_the_key_named(tmp_path, override, message):
+def test_the_command_line_fails_fast_with_the_key_named(tmp_path, override, message, root):
     proc = subprocess.run([sys.executable, "-m", "cep.train", override, f"hydra.run.dir={tmp_path}"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+                          cwd=root, capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0
     assert message in proc.stderr + proc.stdout
     assert not (tmp_path / "model.zip").exists()
 
 
 def test_structured_schema_refuses_a_key_that_yaml_could_add():
-    base = OmegaConf.structured(Config)
+    base = OmegaConf.structured(TrainRun)
     with pytest.raises(ConfigKeyError):
         OmegaConf.merge(base, {"trian": {"episodes": 3}})
 
 
+def test_a_saved_run_config_loads_back_equal(tmp_path, compose):
+    cfg = compose("agent.scaffold.beta=25", "pursuers=12", "arena=star")
+    save_run_config(cfg, tmp_path / "config.yaml")
+    assert load_run_config(tmp_path) == cfg
+    with pytest.raises(ConfigError, match="not a cep run folder"):
+        load_run_config(tmp_path / "nowhere")
+
+
 @pytest.mark.parametrize("launcher, target", [("slurm", "SlurmLauncher"), ("local_cluster", "LocalLauncher"),
                                               ("joblib", "JoblibLauncher")])
-def test_the_launcher_configs_compose(launcher, target):
-    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=[f"hydra/launcher={launcher}"], return_hydra_config=True)
+def test_the_launcher_configs_compose(launcher, target, compose_raw):
+    cfg = compose_raw(f"hydra/launcher={launcher}", hydra=True)
     assert cfg.hydra.launcher._target_.endswith(target)
     if launcher == "slurm":
         assert cfg.hydra.launcher.cpus_per_task == 1 and cfg.hydra.launcher.timeout_min == 120

@@ -5,20 +5,19 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from cep.env import ConfinementEscapeEnv
-from conftest import make, still_pursuer
+from cep.sim.env import ConfinementEscapeEnv
 
 ZERO = np.zeros(2, dtype=np.float32)
 
 
 @pytest.mark.parametrize("arena", ["rect200", "circle", "l_shape", "star"])
-def test_gymnasium_and_sb3_checkers_pass(arena):
-    gym_check_env(make(arena=arena).unwrapped)
-    sb3_check_env(make(arena=arena), warn=True)
+def test_gymnasium_and_sb3_checkers_pass(arena, make_env):
+    gym_check_env(make_env(arena=arena).unwrapped)
+    sb3_check_env(make_env(arena=arena), warn=True)
 
 
-def test_registered_with_a_time_limit_of_t_max():
-    env = make(t_max=50, n_pursuers=0)
+def test_registered_with_a_time_limit_of_t_max(make_env):
+    env = make_env(t_max=50, n_pursuers=0)
     assert isinstance(env.unwrapped, ConfinementEscapeEnv)
     env.reset(seed=0, options={"evader": [0.0, 0.0]})
     for k in range(1, 51):
@@ -28,8 +27,8 @@ def test_registered_with_a_time_limit_of_t_max():
     assert truncated and not terminated and info["timed_out"] and info["step"] == 50
 
 
-def test_default_time_out_is_300_steps():
-    env = make(n_pursuers=0)
+def test_default_time_out_is_300_steps(make_env):
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [0.0, 0.0]})
     steps = 0
     while True:
@@ -40,8 +39,8 @@ def test_default_time_out_is_300_steps():
     assert steps == 300 and truncated and info["timed_out"] and not info["is_success"]
 
 
-def _rollout(seed, steps=400):
-    env = make()
+def _rollout(make_env, seed, steps=400):
+    env = make_env()
     obs, info = env.reset(seed=seed)
     rng = np.random.default_rng(123)
     trace = [(obs, 0.0, info)]
@@ -54,34 +53,34 @@ def _rollout(seed, steps=400):
     return trace, env.unwrapped
 
 
-def test_same_seed_is_bitwise_identical_and_another_seed_differs():
-    a, env_a = _rollout(7)
-    b, env_b = _rollout(7)
+def test_same_seed_is_bitwise_identical_and_another_seed_differs(make_env):
+    a, env_a = _rollout(make_env, 7)
+    b, env_b = _rollout(make_env, 7)
     assert len(a) == len(b)
     for (oa, ra, ia), (ob, rb, ib) in zip(a, b):
         assert np.array_equal(oa, ob) and ra == rb and ia == ib
-    assert np.array_equal(env_a._pursuer_pos, env_b._pursuer_pos)
-    c, env_c = _rollout(8, steps=5)
+    assert np.array_equal(env_a.pursuer_positions, env_b.pursuer_positions)
+    c, env_c = _rollout(make_env, 8, steps=5)
     assert not np.array_equal(a[0][0], c[0][0])  # another evader start: another first observation
     assert not np.array_equal(env_a.patrol_speeds, env_c.patrol_speeds)
 
 
-def test_random_starts_follow_the_spec():
-    env = make()
+def test_random_starts_follow_the_spec(make_env):
+    env = make_env()
     inner = env.unwrapped
     for seed in range(5):
         env.reset(seed=seed)
-        e, p = inner._evader_pos, inner._pursuer_pos
+        e, p = inner.evader_position, inner.pursuer_positions
         assert np.all(np.abs(e) <= 10)  # evader uniform in Omega
         assert p.shape == (30, 2) and np.all((np.abs(p[:, 0]) > 10) | (np.abs(p[:, 1]) > 10))
-        speeds = np.hypot(inner._pursuer_vel[:, 0], inner._pursuer_vel[:, 1])
+        speeds = np.hypot(inner.pursuer_velocities[:, 0], inner.pursuer_velocities[:, 1])
         assert np.all((speeds >= 5) & (speeds <= 10))
         assert np.all(inner.sensing_radii == 10.0)
 
 
 @pytest.mark.parametrize("bad", [[math.nan, 0.0], [0.0, math.inf], [-math.inf, 1.0]])
-def test_nan_and_inf_actions_are_refused(bad):
-    env = make()
+def test_nan_and_inf_actions_are_refused(bad, make_env):
+    env = make_env()
     env.reset(seed=0)
     with pytest.raises(ValueError, match="NaN or inf"):
         env.unwrapped.step(np.array(bad))
@@ -101,18 +100,19 @@ def test_wrong_action_shape_and_step_order():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(n_pursuers=-1), "n_pursuers"),
-    (dict(n_pursuers=2.5), "n_pursuers"),
-    (dict(pursuer_min_speed=12.0), "pursuer_min_speed"),
-    (dict(evader_max_speed=math.nan), "evader_max_speed must be finite"),
-    (dict(dt=0.0), "dt must be > 0"),
-    (dict(n_rays=0), "n_rays"),
-    (dict(t_max=0), "t_max"),
-    (dict(ray_frame="body"), "ray_frame"),
-    (dict(reward_sign=2), "reward_sign"),
-    (dict(lidar_weight=0.0, boundary_weight=0.0), "positive sum"),
-    (dict(pursuer_sensing_radius_min=20.0), "pursuer_sensing_radius_min"),
-    (dict(render_mode="human"), "render_mode"),
+    (dict(n_pursuers=-1), "n_pursuers=-1: must be an integer >= 0"),
+    (dict(n_pursuers=2.5), "n_pursuers=2.5: must be an integer"),
+    (dict(pursuer_min_speed=12.0), r"pursuer_min_speed=12.0: must be a finite number in \[0, 10\]"),
+    (dict(evader_max_speed=math.nan), "evader_max_speed=nan: must be a finite number > 0"),
+    (dict(dt=0.0), "dt=0.0: must be a finite number > 0"),
+    (dict(n_rays=0), "n_rays=0: must be an integer >= 1"),
+    (dict(t_max=0), "t_max=0"),
+    (dict(ray_frame="body"), "ray_frame='body': must be one of world, heading"),
+    (dict(reward_sign=2), "reward_sign=2"),
+    (dict(lidar_weight=0.0, boundary_weight=0.0), r"lidar_weight \+ boundary_weight=0.0: must be > 0"),
+    (dict(lidar_weight=-1.0), "lidar_weight=-1.0: must be a finite number >= 0"),
+    (dict(pursuer_sensing_radius_min=20.0), "pursuer_sensing_radius_min=20.0"),
+    (dict(render_mode="human"), "render_mode='human'"),
     (dict(arena=[(0, 0), (10, 10), (10, 0), (0, 10)]), "Self-intersection"),
     (dict(start_center=(95.0, 0.0)), "start region"),
     (dict(max_boundary_distance=-1.0), "max_boundary_distance"),
@@ -139,8 +139,8 @@ def test_bad_reset_options_are_named(options, message):
         env.reset(seed=0, options=options)
 
 
-def test_escape_on_crossing_the_boundary():
-    env = make(n_pursuers=0)
+def test_escape_on_crossing_the_boundary(make_env):
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [95.0, 0.0]})
     outcomes = [env.step(np.array([1.0, 0.0], dtype=np.float32)) for _ in range(4)]
     assert [o[2] for o in outcomes] == [False, False, False, True]  # 96.5, 98, 99.5, then 101: outside
@@ -149,8 +149,8 @@ def test_escape_on_crossing_the_boundary():
     assert reward == pytest.approx(0.0, abs=1e-12)  # a full-speed move across: the signed d_b keeps r_b = 0
 
 
-def test_the_evader_passes_through_the_wall_of_a_non_convex_arena():
-    env = make(arena="l_shape", n_pursuers=0)
+def test_the_evader_passes_through_the_wall_of_a_non_convex_arena(make_env):
+    env = make_env(arena="l_shape", n_pursuers=0)
     env.reset(seed=0, options={"evader": [15.0, 50.0]})
     _, _, _, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
     assert not info["is_success"]  # 16.5: still inside
@@ -160,10 +160,10 @@ def test_the_evader_passes_through_the_wall_of_a_non_convex_arena():
 
 
 @pytest.mark.parametrize("y, captured", [(0.99, True), (1.01, False)])
-def test_capture_at_the_radius_during_a_step(y, captured):
+def test_capture_at_the_radius_during_a_step(y, captured, make_env, still_pursuer):
     # A patrolling pursuer passes the still evader at a closest distance y. It is at x = -0.5 after
     # step 5 and x = +0.5 after step 6, both 1.11 m away: only the in-step test sees y < 1.
-    env = make(n_pursuers=0)
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(-5.5, y, 0.0, 10.0)]})
     for step in range(1, 9):
         _, _, terminated, _, info = env.step(ZERO)
@@ -176,75 +176,63 @@ def test_capture_at_the_radius_during_a_step(y, captured):
         assert not terminated and not info["captured"] and step == 8
 
 
-def test_chase_at_top_speed_then_resume_patrol_at_own_speed():
-    env = make(n_pursuers=0)
+def test_chase_at_top_speed_then_resume_patrol_at_own_speed(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     # a 5 m/s pursuer 8 m east, heading north, senses the evader (radius 10) and chases at Vp_max = 10
     env.reset(seed=0, options={"evader": [0.0, 0.0],
                                "pursuers": [still_pursuer(8.0, 0.0, math.pi / 2, 5.0, sensing_radius=10.0)]})
     env.step(ZERO)
-    np.testing.assert_allclose(inner._pursuer_vel[0], [-10.0, 0.0], atol=1e-9)
-    np.testing.assert_allclose(inner._pursuer_pos[0], [7.0, 0.0], atol=1e-9)
-    assert inner._chasing[0]
+    np.testing.assert_allclose(inner.pursuer_velocities[0], [-10.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(inner.pursuer_positions[0], [7.0, 0.0], atol=1e-9)
+    assert inner.chasing[0]
     west = np.array([-1.0, 0.0], dtype=np.float32)
     for _ in range(7):  # the evader flees west at 15 m/s: the 7 m gap opens by 0.5 m a step, to 10.5 m
         env.step(west)
-        assert inner._chasing[0]
-    assert np.hypot(*(inner._pursuer_pos[0] - inner._evader_pos)) == pytest.approx(10.5, abs=1e-9)
+        assert inner.chasing[0]
+    assert np.hypot(*(inner.pursuer_positions[0] - inner.evader_position)) == pytest.approx(10.5, abs=1e-9)
     env.step(west)
-    assert not inner._chasing[0]  # lost: it patrols on, on its chase heading, at its own speed
-    np.testing.assert_allclose(inner._pursuer_vel[0], [-5.0, 0.0], atol=1e-9)
+    assert not inner.chasing[0]  # lost: it patrols on, on its chase heading, at its own speed
+    np.testing.assert_allclose(inner.pursuer_velocities[0], [-5.0, 0.0], atol=1e-9)
 
 
-def test_pursuers_pass_through_each_other():
-    env = make(n_pursuers=0)
+def test_pursuers_pass_through_each_other(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [
         still_pursuer(-50.0, 50.0, 0.0, 10.0), still_pursuer(-40.0, 50.0, math.pi, 10.0)]})
     for _ in range(10):
         env.step(ZERO)
-    np.testing.assert_allclose(inner._pursuer_pos, [[-40.0, 50.0], [-50.0, 50.0]], atol=1e-9)
+    np.testing.assert_allclose(inner.pursuer_positions, [[-40.0, 50.0], [-50.0, 50.0]], atol=1e-9)
 
 
-def test_deflection_at_a_wall_keeps_the_speed_and_mirrors_the_angle():
-    env = make(n_pursuers=0)
+def test_deflection_at_a_wall_keeps_the_speed_and_mirrors_the_angle(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(95.0, 0.0, math.radians(30), 10.0)]})
     headings = []
     for _ in range(10):
         env.step(ZERO)
-        vx, vy = inner._pursuer_vel[0]
+        vx, vy = inner.pursuer_velocities[0]
         headings.append(math.degrees(math.atan2(vy, vx)))
         assert math.hypot(vx, vy) == pytest.approx(10.0, abs=1e-9)
     assert headings[0] == pytest.approx(30.0, abs=1e-9) and headings[-1] == pytest.approx(150.0, abs=1e-9)
-    assert inner._pursuer_pos[0][0] < 99.5
+    assert inner.pursuer_positions[0][0] < 99.5
 
 
-def test_info_counts_and_distances():
-    env = make(n_pursuers=0)
+def test_info_counts_and_distances(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     _, info = env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [
         still_pursuer(10.0, 0.0), still_pursuer(0.0, -14.0), still_pursuer(-16.0, 0.0)]})
     assert info["n_detected"] == 2 and info["nearest_pursuer_distance"] == pytest.approx(10.0)
     assert set(info) >= {"is_success", "captured", "timed_out", "step", "nearest_pursuer_distance", "n_detected"}
 
 
-def test_heading_frame_rotates_the_rays():
-    env = make(n_pursuers=0, ray_frame="heading", n_rays=4)
+def test_heading_frame_rotates_the_rays(make_env):
+    env = make_env(n_pursuers=0, ray_frame="heading", n_rays=4)
     env.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs, *_ = env.step(np.array([0.0, 1.0], dtype=np.float32))  # heading north: ray 0 points north
-    world = make(n_pursuers=0, n_rays=4)
+    world = make_env(n_pursuers=0, n_rays=4)
     world.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs_w, *_ = world.step(np.array([0.0, 1.0], dtype=np.float32))
     np.testing.assert_allclose(obs, np.roll(obs_w, -1), atol=1e-6)
-
-
-def test_render_draws_the_scene():
-    env = make(render_mode="rgb_array")
-    env.reset(seed=0)
-    for _ in range(5):
-        env.step(np.array([1.0, 0.0], dtype=np.float32))
-    frame = env.render()
-    assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8
-    red = (frame[..., 0] > 200) & (frame[..., 1] < 60) & (frame[..., 2] < 60)
-    green = (frame[..., 1] > 100) & (frame[..., 0] < 60) & (frame[..., 2] < 60)
-    assert red.sum() > 50 and green.sum() > 5  # pursuers and the evader's path are drawn

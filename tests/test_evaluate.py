@@ -1,78 +1,36 @@
 import json
-import math
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from cep import evaluate as evaluate_mod
-from cep.config import ConfigError
-from cep.evaluate import Episode, evaluate, planner_policy, run_episodes, summarise, wilson_interval
-from cep.planner import PotentialField
-from test_config import composed, to_config
-
-ROOT = Path(__file__).resolve().parents[1]
-KW = {"n_pursuers": 10, "t_max": 100}
+from cep.runs import evaluate as evaluate_mod
+from cep.runs.config import ConfigError
+from cep.runs.episodes import Episode
+from cep.runs.evaluate import evaluate, summarise
+from cep.runs.stats import wilson_interval
+from cep.runs.train import train
 
 
-def recording(policy, log):
-    """Wrap a policy to record each episode's start state, seen at its first step."""
-    def act(obs, envs):
-        for env in envs:
-            inner = env.unwrapped
-            if inner.t == 0:
-                log.append((inner.np_random_seed, inner._evader_pos.copy(), inner._pursuer_pos.copy(),
-                            inner.patrol_speeds.copy()))
-        return policy(obs, envs)
-    return act
-
-
-def test_the_seed_bank_pairs_start_states_across_agents():
-    seeds = [11, 12, 13, 14, 15]
-    starts_pfm, starts_still = [], []
-    pfm = run_episodes(KW, recording(planner_policy(PotentialField()), starts_pfm), seeds, batch=2)
-    still = run_episodes(KW, recording(lambda obs, envs: np.zeros((len(envs), 2), np.float32), starts_still),
-                         seeds, batch=3)
-    assert [e.seed for e in pfm] == seeds and [e.seed for e in still] == seeds
-    by_seed = lambda log: {s: rest for s, *rest in log}  # noqa: E731
-    a, b = by_seed(starts_pfm), by_seed(starts_still)
-    assert sorted(a) == seeds == sorted(b)
-    for s in seeds:
-        for x, y in zip(a[s], b[s]):
-            assert np.array_equal(x, y)
-    assert not any(e.escaped for e in still)  # standing still never escapes
-    assert all(e.escaped for e in pfm)  # the planner does, from these starts
-
-
-def test_batching_does_not_change_results():
-    seeds = list(range(20, 26))
-    one = run_episodes(KW, planner_policy(PotentialField()), seeds, batch=1)
-    many = run_episodes(KW, planner_policy(PotentialField()), seeds, batch=4)
-    assert one == many
-
-
-def test_summary_and_wilson_interval_by_hand():
+def test_summary_by_hand():
     episodes = [Episode(0, 80, True, False, False, -8.0), Episode(1, 100, True, False, False, -20.0),
                 Episode(2, 30, False, True, False, -9.0), Episode(3, 300, False, False, True, -30.0)]
     s = summarise(episodes)
     assert (s["escape_rate"], s["capture_rate"], s["timeout_rate"]) == (0.5, 0.25, 0.25)
     assert s["mean_escape_steps"] == 90.0
     assert s["mean_reward_per_step"] == pytest.approx(np.mean([-0.1, -0.2, -0.3, -0.1]))
-    lo, hi = wilson_interval(8, 10)
-    z = 1.959964
-    centre = (0.8 + z * z / 20) / (1 + z * z / 10)
-    half = z * math.sqrt(0.8 * 0.2 / 10 + z * z / 400) / (1 + z * z / 10)
-    assert (lo, hi) == pytest.approx((centre - half, centre + half))
-    assert wilson_interval(10, 10)[1] == pytest.approx(1.0) and wilson_interval(0, 10)[0] == pytest.approx(0.0)
-    assert wilson_interval(10, 10)[0] == pytest.approx(10 / (10 + z * z))  # p = 1: lower bound n / (n + z^2)
+    assert s["escape_rate_ci95"] == list(wilson_interval(2, 4)) and s["mean_takeover_rate"] is None
+    with_planner = summarise([Episode(0, 80, True, False, False, -8.0, planner_steps=8),
+                              Episode(1, 40, False, True, False, -4.0, planner_steps=20)])
+    assert with_planner["mean_takeover_rate"] == pytest.approx((0.1 + 0.5) / 2)  # per episode, then averaged
 
 
-def test_a_finished_cell_is_not_recomputed(tmp_path, monkeypatch):
-    cfg = to_config(composed("agent=pfm", "eval.episodes=3", "pursuers=5"))
+def test_a_finished_cell_is_not_recomputed(tmp_path, monkeypatch, compose):
+    cfg = compose("agent=pfm", "eval.episodes=3", "pursuers=5", entry="evaluate")
     first = evaluate(cfg, tmp_path)
     assert first["metrics"]["episodes"] == 3 and (tmp_path / "episodes.csv").is_file()
+    assert first["policy"] == "pfm" and first["metrics"]["mean_takeover_rate"] is None
 
     def fail(*args, **kwargs):
         raise AssertionError("a finished cell was recomputed")
@@ -82,48 +40,59 @@ def test_a_finished_cell_is_not_recomputed(tmp_path, monkeypatch):
     assert again == json.loads((tmp_path / "evaluation.json").read_text()) == json.loads(json.dumps(first))
 
 
-def test_evaluate_a_trained_run_and_refuse_a_mislabelled_one(tmp_path):
-    from cep.train import train
+@pytest.fixture(scope="module")
+def smoke_run(tmp_path_factory, smoke):
+    """One trained SR2L smoke run for the evaluation tests (36 rays in the heading frame)."""
+    run = tmp_path_factory.mktemp("smoke") / "run"
+    train(smoke("env.n_rays=36", "env.ray_frame=heading"), run)
+    return run
 
-    train(to_config(composed("debug=smoke")), tmp_path / "run")
-    result = evaluate(to_config(composed("agent=sr2l", f"model={tmp_path / 'run'}", "eval.episodes=4",
-                                         "pursuers=50", "ratios=v1_r1")), tmp_path / "eval")
-    assert result["agent"] == "sr2l" and result["cell"]["pursuers"] == 50
-    assert result["env"]["pursuer_max_speed"] == 15.0 and result["env"]["evader_sensing_radius"] == 10.0
+
+def test_an_sr2l_run_is_evaluated_deployed_by_default_or_as_its_actor_alone(tmp_path, compose, smoke_run):
+    deployed = evaluate(compose(f"model={smoke_run}", "eval.episodes=4", "pursuers=50", "ratios=v1_r1",
+                                entry="evaluate"), tmp_path / "deployed")
+    assert deployed["agent"] == "sr2l" and deployed["policy"] == "sr2l" and deployed["cell"]["pursuers"] == 50
+    assert deployed["env"]["pursuer_max_speed"] == 15.0 and deployed["env"]["evader_sensing_radius"] == 10.0
+    assert 0.0 <= deployed["metrics"]["mean_takeover_rate"] <= 1.0
+    assert "planner_steps" in (tmp_path / "deployed" / "episodes.csv").read_text().splitlines()[0]
+    actor = evaluate(compose(f"model={smoke_run}", "eval.episodes=4", "pursuers=50", "ratios=v1_r1",
+                             "eval.policy=actor", entry="evaluate"), tmp_path / "actor")
+    assert actor["policy"] == "sr2l_actor" and actor["metrics"]["mean_takeover_rate"] is None
+
+
+def test_a_mislabelled_or_missing_model_is_refused(tmp_path, compose, smoke_run):
     with pytest.raises(ConfigError, match="trained as agent=sr2l"):
-        evaluate(to_config(composed("agent=iac", f"model={tmp_path / 'run'}")), tmp_path / "eval2")
+        evaluate(compose("agent=iac", f"model={smoke_run}", entry="evaluate"), tmp_path / "eval2")
     with pytest.raises(ConfigError, match="needs model="):
-        evaluate(to_config(composed("agent=iac")), tmp_path / "eval3")
-    with pytest.raises(ConfigError, match="no model.zip"):
-        evaluate(to_config(composed("agent=iac", f"model={tmp_path / 'nothing'}")), tmp_path / "eval4")
+        evaluate(compose("agent=iac", entry="evaluate"), tmp_path / "eval3")
+    with pytest.raises(ConfigError, match="neither a run folder holding model.zip"):
+        evaluate(compose("agent=iac", f"model={tmp_path / 'nothing'}", entry="evaluate"), tmp_path / "eval4")
 
 
-def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_path):
+def test_a_run_is_evaluated_with_its_own_observation_model(tmp_path, compose, smoke_run):
+    result = evaluate(compose(f"model={smoke_run}", "eval.episodes=3", "pursuers=10", entry="evaluate"),
+                      tmp_path / "eval")
+    assert result["env"]["n_rays"] == 36 and result["env"]["ray_frame"] == "heading"
+    assert result["env"]["n_pursuers"] == 10 and result["metrics"]["episodes"] == 3
+
+
+def test_a_start_region_without_room_for_pursuers_fails_at_start_up(tmp_path, compose):
+    with pytest.raises(ConfigError, match="no room for pursuers"):
+        evaluate(compose("agent=pfm", "env.start_size=199", entry="evaluate"), tmp_path)
+
+
+@pytest.mark.slow
+def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_path, root):
     cmd = [sys.executable, "-m", "cep.evaluate", "-m", "experiment=table1", "agent=pfm",
            "hydra/launcher=local_cluster", "pursuers=10", "ratios=v1_r1,v2_r2", "eval.episodes=4",
            f"hydra.sweep.dir={tmp_path}"]
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     cells = sorted(p.parent.name for p in tmp_path.glob("*/evaluation.json"))
     assert cells == ["V1.0_R1.0_m10", "V2.0_R2.0_m10"]
     env = json.loads((tmp_path / "V2.0_R2.0_m10" / "evaluation.json").read_text())["env"]
     assert env["pursuer_max_speed"] == 7.5 and env["evader_sensing_radius"] == 20.0
     stamp = (tmp_path / "V1.0_R1.0_m10" / "evaluation.json").stat().st_mtime_ns
-    again = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    again = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0
     assert (tmp_path / "V1.0_R1.0_m10" / "evaluation.json").stat().st_mtime_ns == stamp  # skipped, not redone
-
-
-def test_a_run_is_evaluated_with_its_own_observation_model(tmp_path):
-    from cep.train import train
-
-    train(to_config(composed("debug=smoke", "env.n_rays=36", "env.ray_frame=heading")), tmp_path / "run")
-    result = evaluate(to_config(composed(f"model={tmp_path / 'run'}", "eval.episodes=3", "pursuers=10")),
-                      tmp_path / "eval")
-    assert result["env"]["n_rays"] == 36 and result["env"]["ray_frame"] == "heading"
-    assert result["env"]["n_pursuers"] == 10 and result["metrics"]["episodes"] == 3
-
-
-def test_a_start_region_without_room_for_pursuers_fails_at_start_up(tmp_path):
-    with pytest.raises(ConfigError, match="no room for pursuers"):
-        evaluate(to_config(composed("agent=pfm", "env.start_size=199")), tmp_path)

@@ -3,9 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from cep.planner import PotentialField
-from cep.reward import Sensed
-from conftest import make, still_pursuer
+from cep.agents.planner import PotentialField
+from cep.sim.types import Sensed
 
 
 def sensed(evader, pursuers=(), boundary_point=(100.0, 0.0)):
@@ -29,18 +28,18 @@ def test_without_pursuers_it_heads_for_the_nearest_boundary_point():
 
 
 def test_bad_gains_are_refused():
-    with pytest.raises(ValueError, match="k_p"):
+    with pytest.raises(ValueError, match="k_p=-1.0: must be a finite number >= 0"):
         PotentialField(k_p=-1.0)
     with pytest.raises(ValueError, match="k_b"):
         PotentialField(k_b=math.nan)
 
 
-def test_planner_escapes_an_empty_rect200_from_every_start():
-    env = make(n_pursuers=0)
+def test_planner_escapes_an_empty_rect200_from_every_start(make_env):
+    env = make_env(n_pursuers=0)
     pf = PotentialField()
     for seed in range(10):
         _, _ = env.reset(seed=seed)
-        start = env.unwrapped._evader_pos.copy()
+        start = env.unwrapped.evader_position.copy()
         d_b = env.unwrapped.sensed.boundary_distance
         for step in range(1, 301):
             _, _, terminated, truncated, info = env.step(pf.action(env.unwrapped.sensed))
@@ -50,8 +49,8 @@ def test_planner_escapes_an_empty_rect200_from_every_start():
         assert step == math.floor(d_b / 1.5) + 1  # straight to the nearest point at full speed
 
 
-def test_planner_uses_only_sensed_pursuers():
-    env = make(n_pursuers=0)
+def test_planner_uses_only_sensed_pursuers(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(20.0, 0.0)]})
     assert len(inner.sensed.pursuer_positions) == 0  # 20 m > R_e = 15: not sensed, no force

@@ -1,8 +1,9 @@
 import json
 
 
-from cep.report import (collect_cells, convergence_episode, first_episode_reaching, paper_table1, shortfalls,
-                        table1_rows, write_table1)
+from cep.analysis.report import (ablation_rows, ablation_table, collect_cells, convergence_episode,
+                                 first_episode_reaching, generalisation_table, markdown_table, paper_table1,
+                                 shortfalls, table1_grid, table1_rows, write_table1)
 
 
 def fake_cell(folder, v, r, m, escape, capture=None, steps=90.0, n=1000):
@@ -51,3 +52,35 @@ def test_convergence_measures():
     assert convergence_episode(rewards[:60], window=50) is None
     evals = [{"episode": 25, "escape_rate": 0.5}, {"episode": 50, "escape_rate": 0.9}]
     assert first_episode_reaching(evals, 0.85) == 50 and first_episode_reaching(evals, 0.95) is None
+
+
+def test_the_markdown_writer():
+    assert markdown_table(["a", "b"], [[1, None], ["x", 2.5]]) == ["| a | b |", "|---|---|", "| 1 | - |",
+                                                                    "| x | 2.5 |"]
+
+
+def test_the_grid_is_the_papers():
+    rows, pursuers = table1_grid()
+    assert rows == [(1.0, 1.0), (1.0, 2.0), (1.5, 1.5), (2.0, 1.0), (2.0, 2.0)] and pursuers == [10, 20, 30, 40, 50]
+
+
+def test_generalisation_table_lists_the_arenas_found():
+    def result(kind, escape):
+        return {"cell": {"arena": {"kind": kind}}, "metrics": {
+            "escape_rate": escape, "escape_rate_ci95": [0, 1], "capture_rate": 1 - escape, "timeout_rate": 0.0,
+            "mean_escape_steps": 50.0, "mean_reward_per_step": -0.1, "episodes": 300}}
+    lines = generalisation_table({"sr2l": [result("circle", 0.9), result("star", 0.8)], "pfm": [result("star", 1.0)]})
+    assert lines[0].endswith("(300 episodes each)")
+    assert "| circle | 90.0 | 10.0 | 50.0 | - | - | - |" in lines
+    assert "| star | 80.0 | 20.0 | 50.0 | 100.0 | 0.0 | 50.0 |" in lines
+
+
+def test_ablation_rows_average_over_seeds():
+    def run(escape, wall):
+        return {"policy": "sr2l", "train": {"wall_s": wall}, "metrics": {
+            "escape_rate": escape, "escape_rate_ci95": [0, 1], "capture_rate": 1 - escape, "timeout_rate": 0.0,
+            "mean_escape_steps": 80.0, "mean_reward_per_step": -0.1, "episodes": 100}}
+    rows = ablation_rows({"baseline": [run(0.9, 10.0), run(0.8, 20.0)], "empty": []})
+    assert rows == [{"ablation": "baseline", "seeds": 2, "policy": "sr2l", "escape_pct": 85.0, "capture_pct": 15.0,
+                     "escape_time": 80.0, "train_wall_s": 15.0}]
+    assert ablation_table(rows, "T")[-1] == "| baseline | 2 | sr2l | 85.0 | 15.0 | 80.0 | 15.0 |"

@@ -3,9 +3,10 @@ import math
 import numpy as np
 import pytest
 
-from cep.reward import (RewardParams, Sensed, boundary_levels, lidar_levels, predict_reward, state,
-                        time_factor)
-from conftest import make, still_pursuer
+from cep.sim.arena import Arena
+from cep.sim.reward import boundary_levels, lidar_levels, predict_reward, state, time_factor
+from cep.sim.sensors import Boundary, ray_directions
+from cep.sim.types import RewardParams, Sensed
 
 T_F1 = (1 - 1 / 300) / 2  # Eq. (timefactor) at the end of the first step
 
@@ -17,8 +18,8 @@ def test_time_factor_and_state_equations():
     np.testing.assert_allclose(state(np.array([1.0]), np.array([0.5]), 0.5, 1.0, 3.0), [0.5 * (1 + 1.5) / 4])
 
 
-def test_initial_observation_by_hand():
-    env = make(n_pursuers=0)
+def test_initial_observation_by_hand(make_env):
+    env = make_env(n_pursuers=0)
     obs, _ = env.reset(seed=0, options={"evader": [0.0, 0.0]})
     r_b = 100 * math.sqrt(2)
     # ray 0: no pursuer (D_l = 1), wall at 100 m (D_b = 1 - 100 / R_b); ray 9 (45 deg): the corner, D_b = 0
@@ -34,16 +35,16 @@ def test_initial_observation_by_hand():
     ([0.0, 1.0], T_F1 * 1.5),  # sideways: d_b unchanged
     ([0.6, 0.8], T_F1 * (1.5 - 0.9)),  # 0.6 * 1.5 m of progress
 ])
-def test_boundary_reward_by_hand(action, regret):
-    env = make(n_pursuers=0)
+def test_boundary_reward_by_hand(action, regret, make_env):
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [50.0, 0.0]})
     _, reward, *_ = env.step(np.array(action, dtype=np.float64))  # float64: 0.6 is not exact in float32
     assert reward == pytest.approx(-regret, abs=1e-12)
 
 
-def test_pursuer_reward_by_hand():
+def test_pursuer_reward_by_hand(make_env, still_pursuer):
     # One patrolling pursuer 10 m east, heading west at 5 m/s (straight at the evader); it never chases.
-    env = make(n_pursuers=0)
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0, math.pi, 5.0)]})
     _, reward, *_ = env.step(np.array([0.0, 1.0], dtype=np.float32))
     d_next = math.hypot(9.5, 1.5)
@@ -56,37 +57,38 @@ def test_pursuer_reward_by_hand():
     assert reward < 0
 
 
-def test_fleeing_straight_away_from_a_charging_pursuer_has_no_pursuer_regret():
-    env = make(n_pursuers=0)
+def test_fleeing_straight_away_from_a_charging_pursuer_has_no_pursuer_regret(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0, math.pi, 5.0)]})
     _, reward, *_ = env.step(np.array([-1.0, 0.0], dtype=np.float32))
     # d grows by (15 - 5) dt = V_rel^max dt and d_b shrinks by Ve_max dt: both terms 0
     assert reward == pytest.approx(0.0, abs=1e-12)
 
 
-def test_terminal_bonus_and_penalty_are_added():
-    env = make(n_pursuers=0, escape_bonus=10.0)
+def test_terminal_bonus_and_penalty_are_added(make_env, still_pursuer):
+    env = make_env(n_pursuers=0, escape_bonus=10.0)
     env.reset(seed=0, options={"evader": [99.0, 0.0]})
     _, reward, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
     assert terminated and info["is_success"] and reward == pytest.approx(10.0, abs=1e-12)
-    env = make(n_pursuers=0, capture_penalty=5.0)
+    env = make_env(n_pursuers=0, capture_penalty=5.0)
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(0.5, 0.0)]})
     _, reward, terminated, _, info = env.step(np.zeros(2, dtype=np.float32))
     assert terminated and info["captured"] and reward < -5.0
 
 
-def _straight_line_pursuers(rng, n):
+def _straight_line_pursuers(still_pursuer, rng, n):
     """Pursuers that never turn during the test: no chasing (radius 0), far from the walls."""
     return [still_pursuer(*rng.uniform(-30, 30, 2), rng.uniform(0, 2 * math.pi), rng.uniform(5, 10)) for _ in range(n)]
 
 
-def test_estimator_equals_the_env_reward_when_no_pursuer_turns():
+def test_estimator_equals_the_env_reward_when_no_pursuer_turns(make_env, still_pursuer):
     rng = np.random.default_rng(3)
-    env = make(n_pursuers=0)
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     checked = 0
     for episode in range(5):
-        env.reset(seed=episode, options={"evader": [0.0, 0.0], "pursuers": _straight_line_pursuers(rng, 40)})
+        pursuers = _straight_line_pursuers(still_pursuer, rng, 40)
+        env.reset(seed=episode, options={"evader": [0.0, 0.0], "pursuers": pursuers})
         for _ in range(30):
             action = rng.uniform(-1, 1, 2).astype(np.float32)
             predicted = predict_reward(inner.sensed, action, inner.boundary, inner.reward_params)
@@ -98,8 +100,8 @@ def test_estimator_equals_the_env_reward_when_no_pursuer_turns():
     assert checked > 20  # most compared steps had sensed pursuers
 
 
-def test_estimator_differs_when_a_pursuer_turns_to_chase():
-    env = make(n_pursuers=0)
+def test_estimator_differs_when_a_pursuer_turns_to_chase(make_env, still_pursuer):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     # a pursuer 8 m away heading north senses the evader and turns towards it during the step
     env.reset(seed=0, options={"evader": [0.0, 0.0],
@@ -112,9 +114,6 @@ def test_estimator_differs_when_a_pursuer_turns_to_chase():
 
 def test_estimator_on_a_hand_built_situation():
     params = RewardParams(evader_max_speed=15.0, evader_sensing_radius=15.0, dt=0.1, t_max=300)
-    from cep.arena import Arena
-    from cep.sensors import Boundary, ray_directions
-
     boundary = Boundary(Arena.build("rect200").edges, ray_directions(8))
     sensed = Sensed(0, np.array([50.0, 0.0]), np.zeros((0, 2)), np.zeros((0, 2)), 50.0, np.array([100.0, 0.0]))
     assert predict_reward(sensed, np.array([1.0, 0.0]), boundary, params) == pytest.approx(0.0, abs=1e-12)
@@ -124,9 +123,9 @@ def test_estimator_on_a_hand_built_situation():
         -T_F1 * (1.5 - 1.5 / math.sqrt(2)))
 
 
-def test_estimator_agrees_with_the_env_when_a_move_both_escapes_and_is_caught():
+def test_estimator_agrees_with_the_env_when_a_move_both_escapes_and_is_caught(make_env, still_pursuer):
     # the evader steps out across x = 100 while a still pursuer waits on its path: capture wins
-    env = make(n_pursuers=0, escape_bonus=10.0, capture_penalty=5.0)
+    env = make_env(n_pursuers=0, escape_bonus=10.0, capture_penalty=5.0)
     inner = env.unwrapped
     env.reset(seed=0, options={"evader": [99.5, 0.0], "pursuers": [still_pursuer(99.9, 0.0)]})
     action = np.array([1.0, 0.0])

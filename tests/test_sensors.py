@@ -3,9 +3,11 @@ import math
 import numpy as np
 import pytest
 
-from cep.arena import Arena
-from cep.sensors import Boundary, lidar_ranges, ray_directions
-from cep.world import World
+import pymunk
+
+from cep.sim.arena import Arena
+from cep.sim.sensors import Boundary, lidar_ranges, ray_directions
+from cep.sim.world import PURSUER_QUERY_FILTER, World
 
 
 def boundary(name, n_rays=8):
@@ -93,9 +95,6 @@ def test_lidar_sees_the_nearest_of_two_pursuers_on_a_ray():
 
 def test_lidar_query_ignores_the_boundary_walls():
     # a ray from inside, through the wall, with the LIDAR's filter meets nothing; without it, the wall
-    from cep.world import PURSUER_QUERY_FILTER
-    import pymunk
-
     arena = Arena.build("rect200")
     world = World(arena.edges, np.zeros((0, 2)), np.zeros((0, 2)), np.array([95.0, 0.0]), 1.0, 10.0, 0.1)
     assert world.space.segment_query_first((95, 0), (110, 0), 0.0, PURSUER_QUERY_FILTER) is None

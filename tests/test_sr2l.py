@@ -1,11 +1,14 @@
+import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from cep.config import ScaffoldConfig
-from cep.sr2l import SR2L, percentage_difference, planner_takes_over, scaffold_reward
-from conftest import make
+import cep
+from cep.agents.planner import PotentialField
+from cep.agents.sr2l import SR2L, Scaffold, percentage_difference, planner_takes_over, scaffold_reward
+from cep.sim.checks import ParameterError
+from cep.sim.reward import predict_reward
 
 T_F1 = (1 - 1 / 300) / 2
 
@@ -25,31 +28,26 @@ def test_scaffold_reward_penalised_and_true():
     np.testing.assert_allclose(scaffold_reward(r_r, r_p, takeover, env_r, "actual"), [-0.09, -0.2])
 
 
-class FixedActor(SR2L):
-    """The actor's action is fixed, so the scaffold's decision is known in advance."""
-
-    actor_action = np.array([-1.0, 0.0], dtype=np.float32)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=False):
-        return np.tile(self.actor_action, (len(observation), 1)), None
+def empty_venv():
+    """One env without pursuers, as SR2L trains on it."""
+    return DummyVecEnv([lambda: Monitor(gym.make(cep.ENV_ID, n_pursuers=0))])
 
 
-def one_step(scaffold: ScaffoldConfig, actor_action, evader=(50.0, 0.0)):
+def one_step(fixed_actor, scaffold: Scaffold, actor_action, evader=(50.0, 0.0)):
     """One SR2L training step from a known start: the evader 50 m from the east wall, no pursuers."""
-    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv = empty_venv()
     venv.set_options({"evader": list(evader)})
     venv.seed(0)
-    FixedActor.actor_action = np.asarray(actor_action, dtype=np.float32)
-    model = FixedActor("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
-                       gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model = fixed_actor(actor_action)("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1,
+                                      buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=1)
     buf = model.replay_buffer
     return buf.actions[0, 0], float(buf.rewards[0, 0]), model
 
 
-def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_stored():
+def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_stored(fixed_actor):
     # actor: flee west (r_r = -3 T_F1); planner: straight east to the wall (r_p = 0) -> D_f << -beta
-    action, reward, model = one_step(ScaffoldConfig(beta=10, store_action="executed"), [-1.0, 0.0])
+    action, reward, model = one_step(fixed_actor, Scaffold(beta=10, store_action="executed"), [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)  # the executed planner action
     r_r, r_p = -3 * T_F1, 0.0
     assert reward == pytest.approx(r_r - abs(r_p - r_r), abs=1e-6)
@@ -57,32 +55,30 @@ def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_store
     assert stats["takeover_rate"] == 1.0 and stats["consulted_steps"] == 1
 
 
-def test_store_the_actors_action_ablation():
-    action, reward, _ = one_step(ScaffoldConfig(beta=10, store_action="actor"), [-1.0, 0.0])
+def test_store_the_actors_action_ablation(fixed_actor):
+    action, reward, _ = one_step(fixed_actor, Scaffold(beta=10, store_action="actor"), [-1.0, 0.0])
     np.testing.assert_allclose(action, [-1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(-6 * T_F1, abs=1e-6)
 
 
-def test_actual_reward_of_the_planner_ablation():
-    action, reward, _ = one_step(ScaffoldConfig(beta=10, store_action="executed", planner_reward="actual"), [-1.0, 0.0])
+def test_actual_reward_of_the_planner_ablation(fixed_actor):
+    scaffold = Scaffold(beta=10, store_action="executed", planner_reward="actual")
+    action, reward, _ = one_step(fixed_actor, scaffold, [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of the planner's (best) move
 
 
-def test_an_actor_as_good_as_the_planner_keeps_its_action_and_its_estimated_reward():
-    action, reward, model = one_step(ScaffoldConfig(beta=0), [1.0, 0.0])  # D_f = 0 >= -beta
+def test_an_actor_as_good_as_the_planner_keeps_its_action_and_its_estimated_reward(fixed_actor):
+    action, reward, model = one_step(fixed_actor, Scaffold(beta=0), [1.0, 0.0])  # D_f = 0 >= -beta
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)
     assert model.pop_scaffold_stats()["takeover_rate"] == 0.0
 
 
 @pytest.mark.parametrize("beta, takeover", [(10.0, False), (0.0, True)])
-def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta, takeover):
-    from cep.planner import PotentialField
-    from cep.reward import predict_reward
-    from conftest import still_pursuer
-
-    env = make(n_pursuers=0)
+def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta, takeover, make_env, still_pursuer,
+                                                                          fixed_actor):
+    env = make_env(n_pursuers=0)
     inner = env.unwrapped
     options = {"evader": [50.0, 0.0], "pursuers": [still_pursuer(50.0, 9.0, 0.0, 5.0)]}
     env.reset(seed=0, options=options)
@@ -96,11 +92,10 @@ def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta,
             break
     assert -10 < d_f < 0, "no slightly worse actor action found"
 
-    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv = empty_venv()
     venv.set_options(options)
     venv.seed(0)
-    FixedActor.actor_action = a_r.astype(np.float32)
-    model = FixedActor("MlpPolicy", venv, scaffold=ScaffoldConfig(beta=beta, store_action="executed"),
+    model = fixed_actor(a_r)("MlpPolicy", venv, scaffold=Scaffold(beta=beta, store_action="executed"),
                        learning_starts=0, batch_size=1,
                        buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=1)
@@ -113,26 +108,25 @@ def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta,
         assert stored_reward == pytest.approx(r_r, abs=1e-6)
 
 
-def test_the_scaffold_fades_out():
-    _, _, model = one_step(ScaffoldConfig(fade_steps=5, fade="hard"), [-1.0, 0.0])
+def test_the_scaffold_fades_out(fixed_actor):
+    _, _, model = one_step(fixed_actor, Scaffold(fade_steps=5, fade="hard"), [-1.0, 0.0])
     model.num_timesteps = 4
     assert model.scaffold_active()
     model.num_timesteps = 5
     assert not model.scaffold_active()
-    model.scaffold = ScaffoldConfig(fade_steps=1000, fade="linear")
+    model.scaffold = Scaffold(fade_steps=1000, fade="linear")
     model.num_timesteps = 750
     share = np.mean([model.scaffold_active() for _ in range(4000)])
     assert share == pytest.approx(0.25, abs=0.03)
 
 
-def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored():
-    scaffold = ScaffoldConfig(fade_steps=1, fade="hard", store_action="executed")
-    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored(fixed_actor):
+    scaffold = Scaffold(fade_steps=1, fade="hard", store_action="executed")
+    venv = empty_venv()
     venv.set_options({"evader": [50.0, 0.0]})
     venv.seed(0)
-    FixedActor.actor_action = np.array([-1.0, 0.0], dtype=np.float32)
-    model = FixedActor("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
-                       gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model = fixed_actor([-1.0, 0.0])("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1,
+                                     buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=2)
     buf = model.replay_buffer
     np.testing.assert_allclose(buf.actions[0, 0], [1.0, 0.0], atol=1e-6)  # step 1: scaffold on
@@ -142,18 +136,19 @@ def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored():
     assert float(buf.rewards[1, 0]) == pytest.approx(-t_f2 * 3.0, abs=1e-6)
 
 
-def test_the_critic_comparator_uses_q_values():
-    _, _, model = one_step(ScaffoldConfig(comparator="critic", beta=0), [-1.0, 0.0])
+def test_the_critic_comparator_uses_q_values(fixed_actor):
+    _, _, model = one_step(fixed_actor, Scaffold(comparator="critic", beta=0), [-1.0, 0.0])
     model.env.set_options({"evader": [50.0, 0.0]})  # options hold for one reset only
     model._last_obs = model.env.reset()
     actor = np.array([[-1.0, 0.0]], dtype=np.float32)
-    q_actor, = model._critic_values(actor)
+    obs = model._last_obs
+    q_actor, = model.critic_values(obs, actor)
     planner_action = np.array([[1.0, 0.0]], dtype=np.float32)  # straight at the east wall
-    q_planner, = model._critic_values(planner_action)
-    both = model._critic_values(actor, planner_action)  # one batched call gives the same values
+    q_planner, = model.critic_values(obs, planner_action)
+    both = model.critic_values(obs, actor, planner_action)  # one batched call gives the same values
     np.testing.assert_allclose(both[0], q_actor, rtol=1e-6)
     np.testing.assert_allclose(both[1], q_planner, rtol=1e-6)
-    executed, choice = model.choose(actor)
+    choice = model.choose(actor)
     assert choice.takeover[0] == (q_actor[0] < q_planner[0])
     np.testing.assert_allclose(choice.d_f, percentage_difference(q_actor, q_planner, 1e-6), rtol=1e-5)
     # the stored rewards are still the estimator's
@@ -161,15 +156,15 @@ def test_the_critic_comparator_uses_q_values():
 
 
 def test_sr2l_needs_a_dummy_vec_env():
-    venv = DummyVecEnv([lambda: Monitor(make(n_pursuers=0))])
+    venv = empty_venv()
     model = SR2L("MlpPolicy", venv, policy_kwargs={"net_arch": [8]})
     model.env = object()
     with pytest.raises(TypeError, match="DummyVecEnv"):
         model._inner_envs()
 
 
-def test_store_both_adds_the_planners_action_with_its_estimate():
-    _, _, model = one_step(ScaffoldConfig(beta=10, store_action="both"), [-1.0, 0.0])
+def test_store_both_adds_the_planners_action_with_its_estimate(fixed_actor):
+    _, _, model = one_step(fixed_actor, Scaffold(beta=10, store_action="both"), [-1.0, 0.0])
     buf = model.replay_buffer
     assert buf.pos == 2  # two transitions from one env step
     np.testing.assert_allclose(buf.actions[0, 0], [1.0, 0.0], atol=1e-6)  # the planner's, with r_p = 0
@@ -177,3 +172,26 @@ def test_store_both_adds_the_planners_action_with_its_estimate():
     np.testing.assert_allclose(buf.actions[1, 0], [-1.0, 0.0], atol=1e-6)  # the actor's, penalised
     assert float(buf.rewards[1, 0]) == pytest.approx(-6 * T_F1, abs=1e-6)
     np.testing.assert_array_equal(buf.observations[0], buf.observations[1])
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("beta", 150.0, r"beta=150.0: must be a finite number in \[0, 100\]"),
+    ("store_action", "planner", "store_action='planner': must be one of actor, executed, both"),
+    ("comparator", "oracle", "comparator='oracle'"),
+    ("fade_steps", 0, "fade_steps=0: must be an integer >= 1"),
+    ("planner_reward", "actual", "needs store_action=executed"),
+])
+def test_a_bad_scaffold_is_refused_by_name(field, value, message):
+    with pytest.raises(ParameterError, match=message):
+        Scaffold(**{field: value}).check()
+    with pytest.raises(ParameterError, match=message):
+        SR2L("MlpPolicy", empty_venv(), scaffold=Scaffold(**{field: value}), policy_kwargs={"net_arch": [8]})
+
+
+def test_a_saved_model_keeps_its_scaffold_and_planner(tmp_path):
+    model = SR2L("MlpPolicy", empty_venv(), scaffold=Scaffold(beta=33.0, comparator="critic"),
+                 planner=PotentialField(k_p=2.0, k_b=3.0), policy_kwargs={"net_arch": [8]})
+    model.save(tmp_path / "m.zip")
+    loaded = SR2L.load(tmp_path / "m.zip")
+    assert loaded.scaffold == Scaffold(beta=33.0, comparator="critic")
+    assert loaded.planner == PotentialField(k_p=2.0, k_b=3.0)

@@ -1,33 +1,29 @@
 import json
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
-from cep import train as train_mod
-from cep.records import read_rows
-from cep.train import Interrupted, train
-from test_config import composed, to_config
-
-ROOT = Path(__file__).resolve().parents[1]
+from cep.runs import callbacks as callbacks_mod
+from cep.runs import train as train_mod
+from cep.runs.records import read_rows
+from cep.runs.train import Interrupted, train
 
 
-def smoke_config(*overrides):
-    return to_config(composed("debug=smoke", *overrides))
-
-
-@pytest.mark.parametrize("agent", ["iac", "sr2l", "pfm"])
-def test_the_command_line_run_writes_its_files(tmp_path, agent):
+@pytest.mark.slow
+@pytest.mark.parametrize("agent, policy", [("iac", "iac"), ("sr2l", "sr2l"), ("pfm", "pfm")])
+def test_the_command_line_run_writes_its_files(tmp_path, agent, policy, root):
     proc = subprocess.run([sys.executable, "-m", "cep.train", f"agent={agent}", "debug=smoke",
-                           f"hydra.run.dir={tmp_path}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+                           f"hydra.run.dir={tmp_path}"], cwd=root, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     metrics = json.loads((tmp_path / "metrics.json").read_text())
-    ev = metrics["eval"]
+    ev = metrics["metrics"]
     assert ev["episodes"] == 8 and ev["escape_rate"] + ev["capture_rate"] + ev["timeout_rate"] == pytest.approx(1.0)
+    assert metrics["policy"] == policy and metrics["agent"] == agent and metrics["seed"] == 0
     assert (tmp_path / "config.yaml").is_file() and (tmp_path / ".hydra" / "config.yaml").is_file()
+    assert (tmp_path / "train.log").is_file()
     if agent == "pfm":
-        assert "train" not in metrics and not (tmp_path / "model.zip").exists()
+        assert metrics["train"] is None and not (tmp_path / "model.zip").exists()
         return
     assert metrics["train"]["episodes"] == 3
     for name in ("model.zip", "episodes.csv", "training_curve.png", "checkpoints/model.zip",
@@ -44,24 +40,25 @@ def _without_times(rows):
     return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
 
 
-def test_same_seed_gives_identical_metrics(tmp_path):
-    a = train(smoke_config("seed=5"), tmp_path / "a")
-    b = train(smoke_config("seed=5"), tmp_path / "b")
+def test_same_seed_gives_identical_metrics(tmp_path, smoke):
+    a = train(smoke("seed=5"), tmp_path / "a")
+    b = train(smoke("seed=5"), tmp_path / "b")
     for m in (a, b):
-        m["eval"].pop("wall_s")
-    assert a["eval"] == b["eval"]
+        m.pop("wall_s"), m.pop("model")
+        m["train"].pop("wall_s"), m["train"].pop("steps_per_s")
+    assert a == b
     assert _without_times(read_rows(tmp_path / "a" / "episodes.csv")) == _without_times(
         read_rows(tmp_path / "b" / "episodes.csv"))
-    train(smoke_config("seed=6"), tmp_path / "c")
+    train(smoke("seed=6"), tmp_path / "c")
     assert _without_times(read_rows(tmp_path / "c" / "episodes.csv")) != _without_times(
         read_rows(tmp_path / "a" / "episodes.csv"))
 
 
-def test_resume_continues_the_step_and_episode_count(tmp_path):
-    first = train(smoke_config("train.episodes=2"), tmp_path)
+def test_resume_continues_the_step_and_episode_count(tmp_path, smoke):
+    first = train(smoke("train.episodes=2"), tmp_path)
     steps_after_two = first["train"]["num_timesteps"]
     rows_two = read_rows(tmp_path / "episodes.csv")
-    second = train(smoke_config("train.episodes=4"), tmp_path)  # the same folder: its checkpoint is picked up
+    second = train(smoke("train.episodes=4"), tmp_path)  # the same folder: its checkpoint is picked up
     assert second["train"]["resumed"] and second["train"]["episodes"] == 4
     assert second["train"]["num_timesteps"] > steps_after_two
     rows = read_rows(tmp_path / "episodes.csv")
@@ -72,49 +69,44 @@ def test_resume_continues_the_step_and_episode_count(tmp_path):
     assert state == {"episodes": 4, "num_timesteps": second["train"]["num_timesteps"]}
 
 
-def test_resume_from_the_command_line(tmp_path):
+@pytest.mark.slow
+def test_resume_from_the_command_line(tmp_path, root):
     run = tmp_path / "run"
     base = [sys.executable, "-m", "cep.train", "debug=smoke", "train.episodes=2", f"hydra.run.dir={run}"]
-    assert subprocess.run(base, cwd=ROOT, capture_output=True, timeout=300).returncode == 0
+    assert subprocess.run(base, cwd=root, capture_output=True, timeout=300).returncode == 0
     proc = subprocess.run([sys.executable, "-m", "cep.train", f"resume={run}", "train.episodes=3",
-                           f"hydra.run.dir={tmp_path / 'resume_log'}"], cwd=ROOT, capture_output=True, text=True,
+                           f"hydra.run.dir={tmp_path / 'resume_log'}"], cwd=root, capture_output=True, text=True,
                           timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert json.loads((run / "checkpoints" / "state.json").read_text())["episodes"] == 3
     bad = subprocess.run([sys.executable, "-m", "cep.train", f"resume={tmp_path / 'nowhere'}",
-                          f"hydra.run.dir={tmp_path / 'x'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+                          f"hydra.run.dir={tmp_path / 'x'}"], cwd=root, capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "not a cep run folder" in bad.stderr
+    assert bad.stderr.count("not a cep run folder") == 1  # said once
 
 
-def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch):
-    original = train_mod._episode_callback
-
-    def interrupting(cfg, run_dir, rows, *args):
-        callback = original(cfg, run_dir, rows, *args)
-        inner = callback._end_episode
-
-        def end_episode(info):
-            inner(info)
-            if len(rows) == 2:
+def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch, smoke):
+    class Interrupting(callbacks_mod.EpisodeLogger):
+        def end_episode(self, info):
+            super().end_episode(info)
+            if len(self.rows) == 2:
                 raise KeyboardInterrupt
 
-        callback._end_episode = end_episode
-        return callback
-
-    monkeypatch.setattr(train_mod, "_episode_callback", interrupting)
+    monkeypatch.setattr(train_mod, "EpisodeLogger", Interrupting)
     with pytest.raises(Interrupted, match="resume="):
-        train(smoke_config("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
+        train(smoke("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
     state = json.loads((tmp_path / "checkpoints" / "state.json").read_text())
     assert state["episodes"] == 2 and state["num_timesteps"] > 0
-    monkeypatch.setattr(train_mod, "_episode_callback", original)
-    done = train(smoke_config("train.episodes=3"), tmp_path)
+    monkeypatch.undo()
+    done = train(smoke("train.episodes=3"), tmp_path)
     assert done["train"]["episodes"] == 3 and done["train"]["num_timesteps"] > state["num_timesteps"]
 
 
-def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path):
+@pytest.mark.slow
+def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path, root):
     proc = subprocess.run([sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", "seed=0,1",
                            "agent=iac,sr2l", "debug=smoke", f"hydra.sweep.dir={tmp_path}"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+                          cwd=root, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     metrics = sorted(tmp_path.glob("*/metrics.json"))
     assert len(metrics) == 4
@@ -122,23 +114,23 @@ def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path):
     assert runs == {("iac", 0), ("iac", 1), ("sr2l", 0), ("sr2l", 1)}
 
 
-def test_evaluations_during_training_use_the_actor_alone(tmp_path):
-    from stable_baselines3 import SAC
+def test_evaluations_during_training_use_the_actor_alone(tmp_path, smoke):
+    from cep.agents.policies import load_policy
+    from cep.runs.episodes import run_episodes, seed_bank
+    from cep.runs.evaluate import summarise
 
-    from cep.evaluate import run_episodes, sb3_policy, seed_bank, summarise
-
-    cfg = smoke_config("train.eval_every=3", "train.eval_episodes=6")
+    cfg = smoke("train.eval_every=3", "train.eval_episodes=6")
     train(cfg, tmp_path)
     evals = read_rows(tmp_path / "evals.csv")
     assert [e["episode"] for e in evals] == [3]
     # the same seeds, played again by the saved actor on its own, give the same figures
-    model = SAC.load(tmp_path / "model.zip", device="cpu")
-    again = summarise(run_episodes(cfg.env_kwargs(), sb3_policy(model), seed_bank(cfg.eval.seed, 6)))
+    policy = load_policy(tmp_path, "actor")
+    again = summarise(run_episodes(cfg.env_kwargs(), policy, seed_bank(cfg.eval.seed, 6)))
     for key in ("escape_rate", "capture_rate", "timeout_rate", "mean_reward_per_step"):
         assert evals[0][key] == pytest.approx(again[key], abs=1e-12)
 
 
-def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch):
+def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch, smoke):
     seen = []
     original = train_mod.save_checkpoint
 
@@ -147,7 +139,7 @@ def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch)
         return original(model, run_dir, rows)
 
     monkeypatch.setattr(train_mod, "save_checkpoint", recording)
-    train(smoke_config("train.episodes=3", "train.checkpoint_every=2"), tmp_path)
+    train(smoke("train.episodes=3", "train.checkpoint_every=2"), tmp_path)
     assert [s[2] for s in seen] == [2, 3]  # the mid-run checkpoint, then the final one
     for pos, steps, _ in seen:
         assert pos == steps  # one env, no wrap-around: one buffer row per env step

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from cep.arena import Arena
-from cep.world import World, evader_velocity, wall_segments
+from cep.sim.arena import Arena
+from cep.sim.world import World, evader_velocity, wall_segments
 
 
 def test_wall_cores_sit_outside_the_edges_and_are_trimmed_at_reflex_vertices():

@@ -1,7 +1,9 @@
 # @package _global_
 # Ablation: when the planner acts, store its executed action with the env's actual reward.
+defaults:
+  - override /agent: sr2l
+
 agent:
-  name: sr2l
   scaffold:
     store_action: executed
     planner_reward: actual

@@ -1,6 +1,8 @@
 # @package _global_
 # Ablation: beta = 100, the planner acts only when the actor's predicted regret is over twice its own.
+defaults:
+  - override /agent: sr2l
+
 agent:
-  name: sr2l
   scaffold:
     beta: 100.0

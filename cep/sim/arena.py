@@ -17,11 +17,12 @@ import shapely
 from shapely.geometry import Polygon, box, shape
 from shapely.validation import explain_validity
 
-
+from cep.sim import checks
 
 def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """An axis-aligned ``width`` x ``height`` rectangle centred on ``center`` (the paper's arena)."""
-    _require_positive(width=width, height=height)
+    checks.positive("width", width)
+    checks.positive("height", height)
     cx, cy = center
     return box(cx - width / 2, cy - height / 2, cx + width / 2, cy + height / 2)
 
@@ -29,23 +30,22 @@ def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[floa
 def regular_polygon(n_sides: int, radius: float, center: Sequence[float] = (0.0, 0.0),
                     rotation: float = 0.0) -> Polygon:
     """A regular ``n_sides``-gon with circumradius ``radius``; a first vertex at angle ``rotation``."""
-    if int(n_sides) != n_sides or n_sides < 3:
-        raise ValueError(f"regular_polygon: n_sides must be an integer >= 3, got {n_sides!r}")
-    _require_positive(radius=radius)
+    checks.integer("n_sides", n_sides, low=3)
+    checks.positive("radius", radius)
     angles = rotation + 2 * math.pi * np.arange(int(n_sides)) / int(n_sides)
     return Polygon(np.column_stack([center[0] + radius * np.cos(angles), center[1] + radius * np.sin(angles)]))
 
 
 def circle(radius: float = 100.0, resolution: int = 64, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """A circular confinement (Li 2016) as a regular polygon with ``resolution`` sides."""
+    checks.integer("resolution", resolution, low=3)
     return regular_polygon(resolution, radius, center)
 
 
 def l_shape(size: float = 200.0, notch: float = 80.0, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """A ``size`` x ``size`` square with its top-right ``notch`` x ``notch`` quarter removed (non-convex)."""
-    _require_positive(size=size, notch=notch)
-    if notch >= size:
-        raise ValueError(f"l_shape: notch ({notch}) must be smaller than size ({size})")
+    checks.positive("size", size)
+    checks.number("notch", notch, low=0.0, high=size, low_open=True, high_open=True)
     h = size / 2
     cx, cy = center
     pts = [(-h, -h), (h, -h), (h, h - notch), (h - notch, h - notch), (h - notch, h), (-h, h)]
@@ -55,11 +55,9 @@ def l_shape(size: float = 200.0, notch: float = 80.0, center: Sequence[float] = 
 def star(n_points: int = 5, outer_radius: float = 110.0, inner_radius: float = 55.0,
          center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """A star with ``n_points`` tips at ``outer_radius`` and notches at ``inner_radius`` (non-convex)."""
-    if int(n_points) != n_points or n_points < 3:
-        raise ValueError(f"star: n_points must be an integer >= 3, got {n_points!r}")
-    _require_positive(outer_radius=outer_radius, inner_radius=inner_radius)
-    if inner_radius >= outer_radius:
-        raise ValueError(f"star: inner_radius ({inner_radius}) must be smaller than outer_radius ({outer_radius})")
+    checks.integer("n_points", n_points, low=3)
+    checks.positive("outer_radius", outer_radius)
+    checks.number("inner_radius", inner_radius, low=0.0, high=outer_radius, low_open=True, high_open=True)
     k = np.arange(2 * int(n_points))
     radii = np.where(k % 2 == 0, outer_radius, inner_radius)
     angles = math.pi / 2 + math.pi * k / int(n_points)
@@ -193,7 +191,7 @@ class Arena:
         start_center = tuple(float(c) for c in start_center)
         if len(start_center) != 2 or not all(math.isfinite(c) for c in start_center):
             raise ValueError(f"start_center must be two finite numbers, got {start_center!r}")
-        _require_positive(start_size=start_size)
+        checks.positive("start_size", start_size)
         cx, cy = start_center
         start = box(cx - start_size / 2, cy - start_size / 2, cx + start_size / 2, cy + start_size / 2)
         if not poly.contains(start):
@@ -226,9 +224,3 @@ class Arena:
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
         x0, y0, x1, y1 = self.start.bounds
         return rng.uniform((x0, y0), (x1, y1))
-
-
-def _require_positive(**values: float) -> None:
-    for name, value in values.items():
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} must be a positive finite number, got {value!r}")

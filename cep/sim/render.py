@@ -18,7 +18,7 @@ from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 if TYPE_CHECKING:
-    from cep.env import ConfinementEscapeEnv
+    from cep.sim.env import ConfinementEscapeEnv
 
 
 def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.ndarray | None:
@@ -34,8 +34,7 @@ def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.n
     sx, sy = arena.start.exterior.xy
     ax.plot(sx, sy, color="grey", lw=0.8, ls=":", zorder=1)
 
-    p, e = env._pursuer_pos, env._evader_pos
-    chasing = env._chasing  # one flag per pursuer, from reset on
+    p, e, chasing = env.pursuer_positions, env.evader_position, env.chasing
     ax.add_collection(PatchCollection([Circle(c, r) for c, r in zip(p, env.sensing_radii)],
                                       facecolor="none", edgecolor=np.where(chasing, "red", "#e8a0a0"),
                                       linewidth=0.7, zorder=2))
@@ -44,9 +43,10 @@ def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.n
     path = np.asarray(env.evader_path)
     ax.plot(path[:, 0], path[:, 1], color="green", lw=1.5, zorder=4)
     ax.add_patch(Circle(e, env.evader_sensing_radius, fill=False, ls="--", ec="royalblue", lw=0.8, zorder=4))
-    hit = env.lidar < env.evader_sensing_radius
+    lidar = env.lidar_ranges
+    hit = lidar < env.evader_sensing_radius
     if hit.any():
-        pts = e + env.ray_dirs[hit] * env.lidar[hit, None]
+        pts = e + env.ray_directions[hit] * lidar[hit, None]
         ax.scatter(pts[:, 0], pts[:, 1], s=6, color="blue", zorder=5)
     ax.scatter([e[0]], [e[1]], s=30, color="green", edgecolor="black", zorder=6)
     x0, y0, x1, y1 = arena.polygon.bounds

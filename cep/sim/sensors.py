@@ -13,7 +13,7 @@ import numpy as np
 import pymunk
 from numba import njit
 
-from cep.world import PURSUER_QUERY_FILTER
+from cep.sim.world import PURSUER_QUERY_FILTER
 
 
 def ray_directions(n_rays: int, offset: float = 0.0) -> np.ndarray:
@@ -52,12 +52,12 @@ class Boundary:
 
         The sign makes ``d_b^t - d_b^{t+1}`` the evader's progress towards, and across, the boundary.
         """
-        dist, cx, cy, inside = _nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)
+        dist, cx, cy, inside = nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)
         return (dist if inside else -dist), np.array((cx, cy))
 
     def contains(self, point: np.ndarray) -> bool:
         """Even-odd crossing test: is ``point`` inside the polygon?"""
-        return bool(_nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)[3])
+        return bool(nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)[3])
 
 
 @njit(cache=True)
@@ -81,7 +81,8 @@ def _ray_ranges(ox, oy, dirs, a, e, out):
 
 
 @njit(cache=True)
-def _nearest_point(px, py, a, e, inv_ee):
+def nearest_point(px, py, a, e, inv_ee):
+    """(distance, nearest x, nearest y, inside) of point (px, py) to the edges (starts a, vectors e, 1/|e|^2)."""
     best, bx, by, crossings = np.inf, 0.0, 0.0, 0
     for j in range(a.shape[0]):
         ax, ay, ex, ey = a[j, 0], a[j, 1], e[j, 0], e[j, 1]

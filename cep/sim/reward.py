@@ -16,42 +16,15 @@ Conventions (SPEC section 2, and the choices the paper leaves open):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import NamedTuple
-
 import math
 
 import numpy as np
 from numba import njit
 
-from cep.pursuers import min_distance_during_step
-from cep.sensors import Boundary, _nearest_point
-from cep.world import evader_velocity
-
-
-@dataclass(frozen=True)
-class RewardParams:
-    """The constants of Eq. (reward): speeds, ranges, the horizon, and the optional terminal terms."""
-
-    evader_max_speed: float
-    evader_sensing_radius: float
-    dt: float
-    t_max: int
-    sign: float = -1.0
-    escape_bonus: float = 0.0
-    capture_penalty: float = 0.0
-    capture_radius: float = 1.0
-
-
-class Sensed(NamedTuple):
-    """What the evader senses at step ``t``: itself, the pursuers within ``R_e`` and the boundary."""
-
-    t: int
-    evader_position: np.ndarray  # (2,)
-    pursuer_positions: np.ndarray  # (k, 2), only those within R_e
-    pursuer_velocities: np.ndarray  # (k, 2)
-    boundary_distance: float  # signed d_b, positive inside
-    nearest_boundary_point: np.ndarray  # (2,)
+from cep.sim.pursuers import min_distance_during_step
+from cep.sim.sensors import Boundary, nearest_point
+from cep.sim.types import RewardParams, Sensed
+from cep.sim.world import evader_velocity
 
 
 @njit(cache=True)
@@ -155,7 +128,7 @@ def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, bound
     positions, then the same :func:`regret` the env uses; also whether the move escapes or is caught."""
     evader_next = evader + evader_velocity(action, evader_max_speed) * dt
     pursuers_next = pursuers + pursuer_velocities * dt
-    dist, _, _, inside = _nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
+    dist, _, _, inside = nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
     d_b_next = dist if inside else -dist
     captured = pursuers.shape[0] > 0 and min_distance_during_step(
         pursuers, pursuers_next, evader, evader_next) < capture_radius

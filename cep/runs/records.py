@@ -1,8 +1,11 @@
-"""Tables of rows as csv files: episodes, evaluations. Written and read back with their types."""
+"""Run records on disk: csv tables of rows (episodes, evaluations) read back with their types, and json files
+written atomically."""
 
 from __future__ import annotations
 
 import csv
+import json
+import os
 from pathlib import Path
 from typing import Sequence
 
@@ -33,3 +36,12 @@ def read_rows(path: str | Path) -> list[dict]:
 
     with open(path) as f:
         return [{k: parse(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+
+
+def write_json(data, path: str | Path) -> Path:
+    """``data`` as indented json, through a temporary file renamed into place: a reader sees all of it or none."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+    return path

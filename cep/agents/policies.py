@@ -1,0 +1,107 @@
+"""One policy protocol for everything that acts: the planner, a trained actor alone, SR2L as deployed.
+
+A :class:`Policy` acts for a batch of envs at once (one batched network call per step) and says,
+per env, whether the planner chose the action (``None`` where the question does not apply).
+:func:`load_policy` turns a run folder or a ``model.zip`` into the right policy.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Protocol, Sequence
+
+import numpy as np
+
+from cep.agents.planner import PotentialField
+from cep.agents.sr2l import SR2L, scaffold_step
+from cep.sim.env import ConfinementEscapeEnv
+
+#: how a trained SR2L run acts: ``deployed`` (actor + scaffold, SPEC 3) or ``actor`` (the actor alone)
+SR2L_MODES = ("deployed", "actor")
+
+
+class Policy(Protocol):
+    """Maps a batch of observations and their (unwrapped) envs to actions.
+
+    ``label`` names the policy in results (``pfm``, ``iac``, ``sr2l`` deployed, ``sr2l_actor``).
+    """
+
+    label: str
+
+    def act(self, obs: np.ndarray, envs: Sequence[ConfinementEscapeEnv]) -> tuple[np.ndarray, np.ndarray | None]:
+        """Actions ``(n, 2)`` and, per env, whether the planner chose it (or None)."""
+        ...
+
+
+class PlannerPolicy:
+    """The potential field alone (``agent=pfm``), from what each evader senses."""
+
+    def __init__(self, planner: PotentialField, label: str = "pfm"):
+        self.planner, self.label = planner, label
+
+    def act(self, obs, envs):
+        return np.stack([self.planner.action(env.sensed) for env in envs]), None
+
+
+class ActorPolicy:
+    """A trained actor alone, deterministic: no scaffold at test time."""
+
+    def __init__(self, model, label: str):
+        self.model, self.label = model, label
+
+    def act(self, obs, envs):
+        return self.model.predict(obs, deterministic=True)[0], None
+
+
+class DeployedSR2L:
+    """SR2L as Algorithm 1 executes it, without learning: the actor's deterministic action,
+    replaced by the planner's where D_f < -beta (the run's own beta, comparator and planner)."""
+
+    label = "sr2l"
+
+    def __init__(self, model: SR2L):
+        self.model = model
+
+    def act(self, obs, envs):
+        actor = self.model.predict(obs, deterministic=True)[0]
+        choice = scaffold_step(envs, actor, self.model.planner, self.model.scaffold, obs, self.model.critic_values)
+        return choice.executed, choice.takeover
+
+
+def model_path(path: str | Path) -> Path:
+    """A run folder's ``model.zip``, or the zip itself; ``FileNotFoundError`` naming the path otherwise."""
+    path = Path(path)
+    zip_path = path / "model.zip" if path.is_dir() else path
+    if not zip_path.is_file() or zip_path.suffix != ".zip":
+        raise FileNotFoundError(f"{path}: neither a run folder holding model.zip nor a model .zip file")
+    return zip_path
+
+
+def saved_agent(zip_path: str | Path) -> str:
+    """``sr2l`` for a model saved by :class:`SR2L` (it carries its scaffold), ``iac`` for plain SAC."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(zip_path, load_data=True, device="cpu")
+    return "sr2l" if "scaffold" in data else "iac"
+
+
+def trained_policy(model, mode: str = "deployed") -> Policy:
+    """The policy of a trained model in memory: an :class:`SR2L` model ``deployed`` (actor + its scaffold,
+    as at the end of its training: a completed fade leaves the actor alone) or its ``actor`` alone;
+    a plain SAC model (IAC) as its actor."""
+    if mode not in SR2L_MODES:
+        raise ValueError(f"mode={mode!r}: must be one of {', '.join(SR2L_MODES)}")
+    if not isinstance(model, SR2L):
+        return ActorPolicy(model, "iac")
+    if mode == "actor":
+        return ActorPolicy(model, "sr2l_actor")
+    return DeployedSR2L(model) if model.scaffold_after_training() else ActorPolicy(model, "sr2l")
+
+
+def load_policy(path: str | Path, mode: str = "deployed", device: str = "cpu") -> Policy:
+    """The policy of a trained run folder or ``model.zip`` (see :func:`trained_policy`)."""
+    from stable_baselines3 import SAC
+
+    zip_path = model_path(path)
+    cls = SR2L if saved_agent(zip_path) == "sr2l" else SAC
+    return trained_policy(cls.load(zip_path, device=device), mode)

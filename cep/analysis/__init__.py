@@ -1,0 +1,1 @@
+"""What is made of runs: Table 1 beside the paper, convergence and ablation tables, the paper's figures."""

@@ -1,0 +1,55 @@
+"""The convergence study (paper Fig. 5) made of training runs ``<out>/<agent>/seed<k>``: the episodes each
+needs to converge, the actor-alone escape rate along training, and the band figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from cep.analysis.plots import band_plot
+from cep.analysis.report import convergence_episode, first_episode_reaching
+from cep.runs.records import read_rows
+
+
+def convergence_summary(out: Path, agents: list[str], window: int = 50, level: float | None = None) -> dict:
+    """Per agent: the runs found, their lengths, the plateau episode of the training reward, the final
+    actor-alone escape rate; with SR2L and IAC, the first evaluation reaching ``level`` (default: 95% of
+    SR2L's final level). Writes ``convergence.json`` and the figures into ``out``."""
+    curves, evals, summary = {}, {}, {}
+    for agent in agents:
+        runs = sorted((out / agent).glob("seed*/episodes.csv"))
+        curves[agent] = [np.array([r["reward_per_step"] for r in read_rows(p)]) for p in runs]
+        evals[agent] = [read_rows(p.parent / "evals.csv") if (p.parent / "evals.csv").exists() else [] for p in runs]
+        summary[agent] = {
+            "seeds": [p.parent.name for p in runs],
+            "episodes": [len(c) for c in curves[agent]],
+            "converged_at_episode": [convergence_episode(c, window) for c in curves[agent]],
+            "final_train_reward_per_step": [float(np.mean(c[-max(1, len(c) // 5):])) for c in curves[agent]],
+            "final_actor_escape_rate": [e[-1]["escape_rate"] if e else None for e in evals[agent]],
+            "wall_s": [json.loads((p.parent / "metrics.json").read_text())["train"]["wall_s"]
+                       if (p.parent / "metrics.json").exists() else None for p in runs],
+        }
+    if "sr2l" in summary and "iac" in summary:
+        if level is None:  # SR2L's level: its actor-alone escape rate (mean over seeds) at the end of its budget
+            level = 0.95 * float(np.mean([e[-1]["escape_rate"] for e in evals["sr2l"] if e]))
+        first = {a: [first_episode_reaching(e, level) for e in evals[a]] for a in ("sr2l", "iac")}
+        summary["comparison"] = {"level_escape_rate": level, "first_episode_reaching_level": first}
+    markers = {a: float(np.nanmean([x for x in summary[a]["converged_at_episode"] if x] or [np.nan]))
+               for a in agents}
+    band_plot({a.upper(): curves[a] for a in agents}, out / "fig5_convergence.png", "reward per step (training)",
+              "Convergence (mean and min-max over seeds)", window=window,
+              markers={a.upper(): m for a, m in markers.items() if np.isfinite(m)})
+    eval_curves = {}
+    for a in agents:
+        if evals[a] and all(evals[a]):
+            n = min(len(e) for e in evals[a])
+            eval_curves[a.upper()] = [np.array([row["escape_rate"] for row in e[:n]]) for e in evals[a]]
+    if eval_curves:
+        every = int(next(iter(e for a in agents for e in evals[a] if e))[0]["episode"])
+        band_plot(eval_curves, out / "fig5_actor_escape_rate.png", "actor-alone escape rate",
+                  f"Escape rate of the actor alone, evaluated every {every} training episodes", window=1,
+                  x_every=every)
+    (out / "convergence.json").write_text(json.dumps(summary, indent=2))
+    return summary

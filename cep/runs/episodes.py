@@ -1,0 +1,104 @@
+"""The one episode runner: any :class:`cep.agents.policies.Policy`, one episode per seed, in lockstep batches.
+
+Evaluation, rollouts (GIFs) and figures all play their episodes here and get the same
+:class:`Episode` records. ``observe(k, env, obs)`` runs after the reset and after every step of
+episode ``k`` (the k-th seed), for frames (``env.render()``) or sensor snapshots.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+import cep
+from cep.agents.policies import Policy
+from cep.runs.records import read_rows
+from cep.sim.env import ConfinementEscapeEnv
+
+Observer = Callable[[int, ConfinementEscapeEnv, np.ndarray], None]
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One played episode: its seed, length, outcome, total reward and, where the policy tells, the
+    number of steps on which the planner chose the action."""
+
+    seed: int
+    steps: int
+    escaped: bool
+    captured: bool
+    timed_out: bool
+    total_reward: float
+    planner_steps: Optional[int] = None
+
+    @property
+    def reward_per_step(self) -> float:
+        return self.total_reward / self.steps
+
+    @property
+    def takeover_rate(self) -> float | None:
+        return None if self.planner_steps is None else self.planner_steps / self.steps
+
+
+def seed_bank(base: int, n: int) -> list[int]:
+    """The paired seed bank: episode k starts from ``reset(seed=base + k)``, for every policy."""
+    return list(range(base, base + n))
+
+
+def run_episodes(env_kwargs: dict, policy: Policy, seeds: Sequence[int], batch: int = 64,
+                 observe: Observer | None = None, progress: Callable[[int], None] | None = None) -> list[Episode]:
+    """Play one episode per seed (results in seed order), ``batch`` envs at a time, one policy call per step."""
+    envs = [gym.make(cep.ENV_ID, **env_kwargs) for _ in range(min(batch, len(seeds)))]
+    sims = [env.unwrapped for env in envs]
+    obs = np.zeros((len(envs),) + envs[0].observation_space.shape, dtype=np.float32)
+    results: dict[int, Episode] = {}
+    queue = list(enumerate(seeds))
+    slot_job: list[tuple[int, int] | None] = [None] * len(envs)
+    totals = np.zeros(len(envs))
+    steps = np.zeros(len(envs), dtype=int)
+    planner_steps = np.zeros(len(envs), dtype=int)
+    tells_planner = True  # does the policy say when the planner acted? (it does on every call or never)
+
+    def start(slot: int) -> None:
+        if not queue:
+            slot_job[slot] = None
+            return
+        k, seed = queue.pop(0)
+        slot_job[slot] = (k, int(seed))
+        obs[slot], _ = envs[slot].reset(seed=int(seed))
+        totals[slot], steps[slot], planner_steps[slot] = 0.0, 0, 0
+        if observe:
+            observe(k, sims[slot], obs[slot])
+
+    for slot in range(len(envs)):
+        start(slot)
+    while any(job is not None for job in slot_job):
+        live = [s for s, job in enumerate(slot_job) if job is not None]
+        actions, planner_acted = policy.act(obs[live], [sims[s] for s in live])
+        tells_planner = planner_acted is not None
+        for j, (s, action) in enumerate(zip(live, actions)):
+            obs[s], reward, terminated, truncated, info = envs[s].step(action)
+            totals[s] += reward
+            steps[s] += 1
+            if tells_planner:
+                planner_steps[s] += bool(planner_acted[j])
+            k, seed = slot_job[s]
+            if observe:
+                observe(k, sims[s], obs[s])
+            if terminated or truncated:
+                results[k] = Episode(seed, int(steps[s]), info["is_success"], info["captured"], info["timed_out"],
+                                     float(totals[s]), int(planner_steps[s]) if tells_planner else None)
+                if progress:
+                    progress(1)
+                start(s)
+    for env in envs:
+        env.close()
+    return [results[k] for k in range(len(seeds))]
+
+
+def read_episodes(path) -> list[Episode]:
+    """The episodes of an ``episodes.csv`` written by an evaluation."""
+    return [Episode(**row) for row in read_rows(path)]

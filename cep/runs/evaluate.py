@@ -1,0 +1,137 @@
+"""Monte-Carlo evaluation on a paired seed bank: episode k starts from ``reset(seed=seed + k)`` for every agent.
+
+    python -m cep.evaluate model=outputs/.../<run>                     # an SR2L run, deployed (actor + scaffold)
+    python -m cep.evaluate model=outputs/.../<run> eval.policy=actor   # its actor alone
+    python -m cep.evaluate agent=iac model=outputs/.../<run>           # an IAC run (the name labels the results)
+    python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1            # the planner in a Table 1 cell
+    python -m cep.evaluate model=<run> arena=star eval.episodes=1000
+
+Any arena, pursuer count and ratios can be set; ``env.*`` (the observation and reward model)
+comes from the run's own config, so the policy sees what it was trained on. Episodes run in
+lockstep batches (one batched network call per step). The output folder gets ``evaluation.json``
+(:func:`evaluate_policy`'s result: rates with 95% Wilson intervals, mean escape time, mean reward
+per step, the planner's take-over rate) and ``episodes.csv`` (one row per seed). A folder that
+already holds ``evaluation.json`` is skipped, so a re-run sweep only computes the missing cells.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import time
+from dataclasses import asdict, replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from cep.agents.policies import PlannerPolicy, Policy, load_policy, model_path, saved_agent
+from cep.runs.config import Config, ConfigError, EvaluateRun, check_environment, hydra_entry, load_run_config
+from cep.runs.episodes import Episode, run_episodes, seed_bank
+from cep.runs.records import write_json, write_rows
+from cep.runs.stats import wilson_interval
+
+log = logging.getLogger("cep.evaluate")
+RESULT_FILE = "evaluation.json"
+
+
+def summarise(episodes: Sequence[Episode]) -> dict:
+    """Escape / capture / time-out rates with 95% intervals, mean escape time (steps), mean reward per step,
+    and the mean planner take-over rate per episode where the policy tells it."""
+    n = len(episodes)
+    out: dict = {"episodes": n}
+    for name, flag in (("escape", "escaped"), ("capture", "captured"), ("timeout", "timed_out")):
+        k = sum(getattr(e, flag) for e in episodes)
+        lo, hi = wilson_interval(k, n)
+        out[f"{name}_rate"] = k / n
+        out[f"{name}_rate_ci95"] = [lo, hi]
+    escape_steps = [e.steps for e in episodes if e.escaped]
+    out["mean_escape_steps"] = float(np.mean(escape_steps)) if escape_steps else None
+    out["std_escape_steps"] = float(np.std(escape_steps)) if escape_steps else None
+    out["mean_reward_per_step"] = float(np.mean([e.reward_per_step for e in episodes]))
+    out["mean_episode_steps"] = float(np.mean([e.steps for e in episodes]))
+    rates = [e.takeover_rate for e in episodes if e.takeover_rate is not None]
+    out["mean_takeover_rate"] = float(np.mean(rates)) if rates else None
+    return out
+
+
+def evaluate_policy(policy: Policy, cfg: Config, env_kwargs: dict,
+                    model: str | None = None) -> tuple[dict, list[Episode]]:
+    """Play ``cfg.eval.episodes`` episodes of the seed bank: the result, in the one schema of
+    ``evaluation.json`` (``metrics.json`` adds the training record), and the episodes."""
+    start = time.perf_counter()
+    episodes = run_episodes(env_kwargs, policy, seed_bank(cfg.eval.seed, cfg.eval.episodes), cfg.eval.batch)
+    return {"agent": cfg.agent.name, "policy": policy.label, "model": model,
+            "cell": {"pursuers": cfg.pursuers, "speed_ratio": cfg.speed_ratio, "sensing_ratio": cfg.sensing_ratio,
+                     "arena": cfg.arena.spec()},
+            "seed_bank": {"first_seed": cfg.eval.seed, "episodes": cfg.eval.episodes},
+            "metrics": summarise(episodes), "wall_s": round(time.perf_counter() - start, 2),
+            "env": env_kwargs}, episodes
+
+
+def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
+    """The policy to evaluate, the config to evaluate it in, and its model path.
+
+    ``model=<run>``: its policy (``eval.policy``), in the command line's arena, pursuers and ratios
+    but with the run's own ``env.*``; agent=pfm: the planner.
+    """
+    if cfg.model is None:
+        if cfg.agent.name != "pfm":
+            raise ConfigError("model", None, f"agent={cfg.agent.name} needs model=<a trained run folder or model.zip>")
+        return PlannerPolicy(cfg.agent.planner.build()), cfg, None
+    try:
+        zip_path = model_path(cfg.model)
+    except FileNotFoundError as err:
+        raise ConfigError("model", cfg.model, str(err)) from None
+    trained_as = saved_agent(zip_path)
+    if trained_as != cfg.agent.name:
+        raise ConfigError("agent", cfg.agent.name, f"model={cfg.model} was trained as agent={trained_as}; "
+                          f"evaluate it with agent={trained_as} (the name labels the results)")
+    run = load_run_config(zip_path.parent)
+    return load_policy(zip_path, cfg.eval.policy, cfg.device), replace(cfg, env=run.env), str(zip_path)
+
+
+def write_result(result: dict, episodes: Sequence[Episode], out_dir: Path, name: str = RESULT_FILE) -> dict:
+    """``episodes.csv`` and the result json (written last and atomically: its presence means complete)."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    # a field the policy does not report (planner_steps of the planner or an actor alone) is left out
+    write_rows([{k: v for k, v in asdict(e).items() if v is not None} for e in episodes], out_dir / "episodes.csv")
+    write_json(result, out_dir / name)
+    return result
+
+
+def evaluate(cfg: EvaluateRun, out_dir: str | Path) -> dict:
+    """Evaluate into ``out_dir`` (skipped when its ``evaluation.json`` exists); returns the result."""
+    import torch
+
+    out_dir = Path(out_dir)
+    done = out_dir / RESULT_FILE
+    if done.is_file():
+        log.info("%s exists: cell already evaluated, skipping", done)
+        return json.loads(done.read_text())
+    torch.set_num_threads(cfg.torch_threads)
+    policy, cfg, model = policy_for(cfg)
+    env_kwargs = check_environment(cfg)
+    result = write_result(*evaluate_policy(policy, cfg, env_kwargs, model), out_dir)
+    log.info("%s", describe(result))
+    return result
+
+
+def describe(result: dict) -> str:
+    """One line of a result, for logs."""
+    m, c = result["metrics"], result["cell"]
+    time_s = None if m["mean_escape_steps"] is None else round(m["mean_escape_steps"], 1)
+    takeover = "" if m["mean_takeover_rate"] is None else f"; planner take-over {m['mean_takeover_rate']:.3f}"
+    return (f"{result['policy']}, {c['pursuers']} pursuers, V'={c['speed_ratio']:g}, R'={c['sensing_ratio']:g}: "
+            f"escape {m['escape_rate']:.3f} [{m['escape_rate_ci95'][0]:.3f}, {m['escape_rate_ci95'][1]:.3f}], "
+            f"capture {m['capture_rate']:.3f}, time-out {m['timeout_rate']:.3f}; escape time {time_s} steps"
+            f"{takeover} ({m['episodes']} episodes, {result['wall_s']} s)")
+
+
+def main() -> None:
+    hydra_entry("evaluate", lambda cfg, hydra_cfg: evaluate(cfg, hydra_cfg.runtime.output_dir)["metrics"][
+        "escape_rate"])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,360 @@
+"""``ConfinementEscapeEnv``: the paper's confinement escape game as a gymnasium environment."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from cep.sim import checks
+from cep.sim.arena import Arena
+from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
+from cep.sim.reward import boundary_levels, lidar_levels, state, time_factor, transition_reward
+from cep.sim.sensors import Boundary, lidar_ranges, ray_directions
+from cep.sim.types import RewardParams, Sensed
+from cep.sim.world import World, evader_velocity
+
+RAY_FRAMES = ("world", "heading")
+_OPTION_KEYS = {"evader", "pursuers"}
+_PURSUER_KEYS = {"position", "heading", "speed", "sensing_radius"}
+
+
+class ConfinementEscapeEnv(gym.Env):
+    """An evader must escape a closed polygonal confinement patrolled by heterogeneous pursuers.
+
+    ## Description
+
+    The game of "Scaffolding Reflection in Reinforcement Learning Framework for Confinement Escape
+    Problem" (SR2L). The evader starts at rest in a square start region Omega; ``n_pursuers``
+    pursuers start uniformly in the arena outside Omega with random headings, speeds uniform in
+    ``[pursuer_min_speed, pursuer_max_speed]`` and sensing radii uniform in
+    ``[pursuer_sensing_radius_min, pursuer_sensing_radius]``. They patrol in straight lines,
+    deflect elastically off the boundary, chase the evader at ``pursuer_max_speed`` while it is
+    within their sensing radius, and resume patrol at their own speed when it is lost. Agents are
+    pymunk bodies; the evader's LIDAR uses pymunk segment queries against pursuers only.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)``: a world-frame velocity command ``(vx, vy)``, scaled by
+    ``evader_max_speed``; a command of norm > 1 is scaled back to norm 1 (the norm is clipped, not
+    each component). NaN or infinite actions raise ``ValueError``.
+
+    ## Observation Space
+
+    ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state): ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``
+
+    | term | meaning |
+    | --- | --- |
+    | ray k | at ``2 pi k / n_rays`` counter-clockwise from +x (``"world"``) or from the heading (``"heading"``) |
+    | ``D_l,k = k_s z_k / R_e`` | LIDAR: ``z_k`` the range to the first pursuer along ray k, ``R_e`` when none |
+    | ``D_b,k = k_s (1 - b_k / R_b)`` | boundary: ``b_k`` the distance to it along ray k; clipped to ``[0, k_s]`` |
+    | ``t_f = (1 - t / t_max) / 2`` | the time factor, Eq. (timefactor) |
+
+    ## Rewards
+
+    The negative of the paper's Eq. (reward) (a regret, 0 for the best move; ``reward_sign``):
+    ``r = -t_f [ (1 - sum W_i) / (1 + m) r_b + r_d ]`` over the ``m`` pursuers sensed (within
+    ``R_e``) when the action was chosen, ``W_i = max(0, 1 - d_i / R_e)``, ``r_d = sum_i W_i
+    (V_rel,i^max dt - (d_i^{t+1} - d_i^t))``, ``r_b = Ve_max dt - (d_b^t - d_b^{t+1})`` with the
+    signed boundary distance. Optional ``escape_bonus`` and ``capture_penalty`` (default 0). See
+    :mod:`cep.reward`.
+
+    ## Starting State
+
+    Drawn from ``self.np_random``; fixed exactly with ``reset(options=...)``::
+
+        env.reset(seed=0, options={
+            "evader": [x, y],                      # anywhere inside the arena
+            "pursuers": [                           # replaces the random pursuers (any count)
+                {"position": [x, y], "heading": rad, "speed": v, "sensing_radius": r}, ...
+            ],
+        })
+
+    ``heading``, ``speed`` and ``sensing_radius`` of a pursuer are optional (drawn as usual).
+
+    ## Episode End
+
+    ``terminated`` on escape (the evader leaves the arena, ``info["is_success"]``) or capture
+    (a pursuer comes within ``capture_radius`` during the step, ``info["captured"]``; capture wins
+    a tie with escape). ``truncated`` after ``t_max`` steps (``info["timed_out"]``): the env
+    truncates itself, and ``gymnasium.make`` wraps it in a ``TimeLimit`` of the same length.
+
+    ## Arguments
+
+    ``gymnasium.make("cep/ConfinementEscape-v0", **kwargs)``, the defaults the paper's Section V-A:
+    ``arena="rect200"`` (a preset name, ``{"kind": ..., **params}``, a vertex list or a shapely
+    Polygon; see :mod:`cep.arena`), ``n_pursuers=30``, ``evader_max_speed=15``,
+    ``pursuer_min_speed=5``, ``pursuer_max_speed=10``, ``evader_sensing_radius=15`` (R_e),
+    ``pursuer_sensing_radius=10`` (R_p), ``pursuer_sensing_radius_min=None`` (= R_p),
+    ``dt=0.1``, ``t_max=300``, ``capture_radius=1``, ``pursuer_radius=1``, ``n_rays=72``
+    (N_s), ``lidar_weight=1`` (W_l), ``boundary_weight=1`` (W_b), ``k_s=1``,
+    ``max_boundary_distance=None`` (R_b; from the polygon), ``start_center=(0, 0)``,
+    ``start_size=20``, ``ray_frame="world"``, ``reward_sign=-1``, ``escape_bonus=0``,
+    ``capture_penalty=0``, ``render_mode=None`` (or ``"rgb_array"``).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(self, arena: Any = "rect200", n_pursuers: int = 30, evader_max_speed: float = 15.0,
+                 pursuer_min_speed: float = 5.0, pursuer_max_speed: float = 10.0,
+                 evader_sensing_radius: float = 15.0, pursuer_sensing_radius: float = 10.0,
+                 pursuer_sensing_radius_min: float | None = None, dt: float = 0.1, t_max: int = 300,
+                 capture_radius: float = 1.0, pursuer_radius: float = 1.0, n_rays: int = 72,
+                 lidar_weight: float = 1.0, boundary_weight: float = 1.0, k_s: float = 1.0,
+                 max_boundary_distance: float | None = None, start_center: Sequence[float] = (0.0, 0.0),
+                 start_size: float = 20.0, ray_frame: str = "world", reward_sign: float = -1.0,
+                 escape_bonus: float = 0.0, capture_penalty: float = 0.0, render_mode: str | None = None):
+        checks.integer("n_pursuers", n_pursuers, low=0)
+        checks.integer("n_rays", n_rays, low=1)
+        checks.integer("t_max", t_max, low=1)
+        for name, value in dict(evader_max_speed=evader_max_speed, pursuer_max_speed=pursuer_max_speed,
+                                evader_sensing_radius=evader_sensing_radius,
+                                pursuer_sensing_radius=pursuer_sensing_radius, dt=dt, capture_radius=capture_radius,
+                                pursuer_radius=pursuer_radius, k_s=k_s).items():
+            checks.positive(name, value)
+        checks.number("pursuer_min_speed", pursuer_min_speed, low=0.0, high=pursuer_max_speed)
+        for name, value in dict(lidar_weight=lidar_weight, boundary_weight=boundary_weight,
+                                escape_bonus=escape_bonus, capture_penalty=capture_penalty).items():
+            checks.number(name, value, low=0.0)
+        checks.require(lidar_weight + boundary_weight > 0, "lidar_weight + boundary_weight",
+                       lidar_weight + boundary_weight, "must be > 0 (the state divides by it)")
+        if pursuer_sensing_radius_min is None:
+            pursuer_sensing_radius_min = pursuer_sensing_radius
+        checks.number("pursuer_sensing_radius_min", pursuer_sensing_radius_min, low=0.0, high=pursuer_sensing_radius)
+        checks.choice("ray_frame", ray_frame, RAY_FRAMES)
+        checks.choice("reward_sign", reward_sign, (-1, 1))
+        checks.choice("render_mode", render_mode, (None, *self.metadata["render_modes"]))
+        if max_boundary_distance is not None:
+            checks.positive("max_boundary_distance", max_boundary_distance)
+
+        self.arena = Arena.build(arena, start_center, start_size)
+        self.max_boundary_distance = float(max_boundary_distance or self.arena.max_boundary_distance)
+        self.n_pursuers = int(n_pursuers)
+        self.evader_max_speed = float(evader_max_speed)
+        self.pursuer_speed_range = (float(pursuer_min_speed), float(pursuer_max_speed))
+        self.pursuer_sensing_range = (float(pursuer_sensing_radius_min), float(pursuer_sensing_radius))
+        self.evader_sensing_radius = float(evader_sensing_radius)
+        self.dt, self.t_max = float(dt), int(t_max)
+        self.capture_radius, self.pursuer_radius = float(capture_radius), float(pursuer_radius)
+        self.n_rays, self.ray_frame = int(n_rays), ray_frame
+        self.lidar_weight, self.boundary_weight, self.k_s = float(lidar_weight), float(boundary_weight), float(k_s)
+        self.reward_params = RewardParams(self.evader_max_speed, self.evader_sensing_radius, self.dt, self.t_max,
+                                          float(reward_sign), float(escape_bonus), float(capture_penalty),
+                                          self.capture_radius)
+        self.render_mode = render_mode
+
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
+        self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
+        self.world: World | None = None
+        self._done = True
+
+    # -- episode -----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - _OPTION_KEYS
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {sorted(_OPTION_KEYS)}")
+        rng = self.np_random
+        # Draw the random start in full every time, so options change only what they name.
+        evader = self.arena.sample_evader_position(rng)
+        self.evader_heading = float(rng.uniform(0, 2 * np.pi))
+        m = self.n_pursuers
+        positions = self.arena.sample_pursuer_positions(rng, m, self.pursuer_radius) if m else np.zeros((0, 2))
+        headings = rng.uniform(0, 2 * np.pi, m)
+        speeds = rng.uniform(*self.pursuer_speed_range, m)
+        radii = rng.uniform(*self.pursuer_sensing_range, m)
+        if "evader" in options:
+            evader = self._option_point("evader", options["evader"])
+        if "pursuers" in options:
+            positions, headings, speeds, radii = self._option_pursuers(options["pursuers"], rng)
+
+        self.patrol_speeds, self.sensing_radii = speeds, radii
+        velocities = np.column_stack([np.cos(headings), np.sin(headings)]) * speeds[:, None]
+        max_speed = max(self.pursuer_speed_range[1], float(speeds.max(initial=0.0)))
+        self.world = World(self.arena.edges, positions, velocities, evader, self.pursuer_radius, max_speed, self.dt)
+        self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
+        self._chasing = np.zeros(len(positions), dtype=bool)
+        self.t = 0
+        self._done = False
+        self.evader_path = [self._evader_pos]
+        self._update_geometry()
+        obs = self._observe()
+        return obs, self._info(escaped=False, captured=False, timed_out=False)
+
+    def step(self, action):
+        if self.world is None or self._done:
+            raise RuntimeError("the episode is over (or never started): call reset() before step()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,):
+            raise ValueError(f"action must have shape (2,), got {a.shape}")
+        if not (math.isfinite(a[0]) and math.isfinite(a[1])):
+            raise ValueError(f"action contains NaN or inf: {a.tolist()}")
+        sensed, sensed_idx = self._sensed, self._sensed_idx
+        v_evader = evader_velocity(a, self.evader_max_speed)
+        if v_evader[0] != 0 or v_evader[1] != 0:
+            self.evader_heading = math.atan2(v_evader[1], v_evader[0])
+        commanded, self._chasing = pursuer_velocities(
+            self._pursuer_pos, self._pursuer_vel, self.patrol_speeds, self.sensing_radii,
+            self.pursuer_speed_range[1], self._evader_pos)
+        p_before, e_before = self._pursuer_pos, self._evader_pos
+        self.world.step(commanded, v_evader)
+        self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
+        self.t += 1
+        self.evader_path.append(self._evader_pos)
+
+        self._update_geometry()
+        closest = min_distance_during_step(p_before, self._pursuer_pos, e_before, self._evader_pos)
+        captured = closest < self.capture_radius
+        escaped = (not captured) and self._boundary_distance < 0
+        reward = transition_reward(sensed, self._evader_pos, self._pursuer_pos[sensed_idx], self._boundary_distance,
+                                   self.reward_params, escaped=escaped, captured=captured)
+        obs = self._observe()
+        terminated = escaped or captured
+        timed_out = (not terminated) and self.t >= self.t_max
+        self._done = terminated or timed_out
+        return obs, float(reward), terminated, timed_out, self._info(escaped, captured, timed_out)
+
+    # -- sensing -------------------------------------------------------------------------------
+    def _update_geometry(self) -> None:
+        """Pursuer offsets and distances from the evader, and its signed boundary distance, once per step."""
+        self._offsets = self._pursuer_pos - self._evader_pos
+        self._pursuer_dist = np.sqrt(np.einsum("ij,ij->i", self._offsets, self._offsets))
+        self._boundary_distance, self._nearest_boundary = self.boundary.nearest(self._evader_pos)
+
+    def _observe(self) -> np.ndarray:
+        """Eq. (state) at the current step; also records what the evader senses (for reward, planner)."""
+        e = self._evader_pos
+        directions = None if self.ray_frame == "world" else ray_directions(self.n_rays, self.evader_heading)
+        self._ray_dirs = self.boundary.directions if directions is None else directions
+        self._lidar, self.rays_cast = lidar_ranges(self.world.space, e, self._ray_dirs, self.evader_sensing_radius,
+                                                   self._offsets, self._pursuer_dist, self.pursuer_radius)
+        self._boundary_ranges = self.boundary.ranges(e, directions)
+        self._sensed_idx = np.flatnonzero(self._pursuer_dist <= self.evader_sensing_radius)
+        self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
+                              self._boundary_distance, self._nearest_boundary)
+        self._d_l = lidar_levels(self._lidar, self.evader_sensing_radius, self.k_s)
+        self._d_b = boundary_levels(self._boundary_ranges, self.max_boundary_distance, self.k_s)
+        s = state(self._d_l, self._d_b, time_factor(self.t, self.t_max), self.lidar_weight, self.boundary_weight)
+        return s.astype(np.float32)
+
+    # -- read-only views of the current step, for rendering, figures and tests -------------------
+    @property
+    def sensed(self) -> Sensed:
+        """What the evader senses now: the input of the planner and of SR2L's reward estimator."""
+        return self._sensed
+
+    @property
+    def evader_position(self) -> np.ndarray:
+        """(2,) the evader's position now."""
+        return _read_only(self._evader_pos)
+
+    @property
+    def pursuer_positions(self) -> np.ndarray:
+        """(m, 2) every pursuer's position now."""
+        return _read_only(self._pursuer_pos)
+
+    @property
+    def pursuer_velocities(self) -> np.ndarray:
+        """(m, 2) every pursuer's velocity now (after the walls' deflection)."""
+        return _read_only(self._pursuer_vel)
+
+    @property
+    def chasing(self) -> np.ndarray:
+        """(m,) bool: which pursuers chased the evader during the last step (all False after reset)."""
+        return _read_only(self._chasing)
+
+    @property
+    def ray_directions(self) -> np.ndarray:
+        """(N_s, 2) unit vectors of the rays of the current observation (world or heading frame)."""
+        return _read_only(self._ray_dirs)
+
+    @property
+    def lidar_ranges(self) -> np.ndarray:
+        """(N_s,) z_k: range to the first pursuer along each ray, R_e where none."""
+        return _read_only(self._lidar)
+
+    @property
+    def boundary_ranges(self) -> np.ndarray:
+        """(N_s,) b_k: distance to the boundary along each ray."""
+        return _read_only(self._boundary_ranges)
+
+    @property
+    def lidar_levels(self) -> np.ndarray:
+        """(N_s,) D_l of the current observation."""
+        return _read_only(self._d_l)
+
+    @property
+    def boundary_levels(self) -> np.ndarray:
+        """(N_s,) D_b of the current observation."""
+        return _read_only(self._d_b)
+
+    def _info(self, escaped: bool, captured: bool, timed_out: bool) -> dict:
+        return {
+            "is_success": bool(escaped),
+            "captured": bool(captured),
+            "timed_out": bool(timed_out),
+            "step": self.t,
+            "nearest_pursuer_distance": float(self._pursuer_dist.min(initial=np.inf)),
+            "n_detected": int(len(self._sensed_idx)),
+            "n_chasing": int(np.count_nonzero(self._chasing)),
+        }
+
+    # -- rendering -----------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; make the env with render_mode='rgb_array'")
+            return None
+        from cep.sim.render import draw_frame  # matplotlib only when rendering
+
+        return draw_frame(self)
+
+    # -- reset options ---------------------------------------------------------------------------
+    def _option_point(self, name: str, value) -> np.ndarray:
+        try:
+            point = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"reset option {name} must be [x, y], got {value!r}") from None
+        if point.shape != (2,) or not np.all(np.isfinite(point)):
+            raise ValueError(f"reset option {name} must be two finite numbers [x, y], got {value!r}")
+        if not self.boundary.contains(point):
+            raise ValueError(f"reset option {name} {point.tolist()} is outside the arena")
+        return point
+
+    def _option_pursuers(self, entries, rng: np.random.Generator):
+        if not isinstance(entries, (list, tuple)):
+            raise ValueError(f"reset option pursuers must be a list of dicts, got {type(entries).__name__}")
+        positions, headings, speeds, radii = [], [], [], []
+        for i, entry in enumerate(entries):
+            if not isinstance(entry, dict) or "position" not in entry:
+                raise ValueError(f"reset option pursuers[{i}] must be a dict with a 'position', got {entry!r}")
+            unknown = set(entry) - _PURSUER_KEYS
+            if unknown:
+                raise ValueError(f"reset option pursuers[{i}]: unknown key(s) {sorted(unknown)}; "
+                                 f"allowed: {sorted(_PURSUER_KEYS)}")
+            positions.append(self._option_point(f"pursuers[{i}].position", entry["position"]))
+            heading = entry.get("heading", rng.uniform(0, 2 * np.pi))
+            speed = entry.get("speed", rng.uniform(*self.pursuer_speed_range))
+            radius = entry.get("sensing_radius", rng.uniform(*self.pursuer_sensing_range))
+            checks.number(f"reset option pursuers[{i}].heading", heading)
+            checks.number(f"reset option pursuers[{i}].speed", speed, low=0.0)
+            checks.number(f"reset option pursuers[{i}].sensing_radius", radius, low=0.0)
+            headings.append(heading), speeds.append(speed), radii.append(radius)
+        return (np.reshape(positions, (-1, 2)), np.asarray(headings, float), np.asarray(speeds, float),
+                np.asarray(radii, float))
+
+
+def make_env(**kwargs) -> gym.Env:
+    """The registered entry point: the env under a ``TimeLimit`` of its own ``t_max`` steps."""
+    env = ConfinementEscapeEnv(**kwargs)
+    return gym.wrappers.TimeLimit(env, max_episode_steps=env.t_max)
+
+
+def _read_only(array: np.ndarray) -> np.ndarray:
+    view = array.view()
+    view.flags.writeable = False
+    return view

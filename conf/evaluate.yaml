@@ -1,0 +1,15 @@
+# python -m cep.evaluate [model=<run folder>] [agent=pfm] [pursuers=...] [ratios=v1_r1] [eval.policy=actor] ...
+# The schema, with a comment documenting every key, is cep/runs/config.py (EvaluateRun). Groups override this file.
+defaults:
+  - evaluate_schema
+  - run_dirs
+  - _self_
+  - arena: rect200
+  - agent: sr2l
+  - ratios: null
+  - experiment: null
+  - debug: null
+
+hydra:
+  job:
+    name: evaluate

@@ -1,0 +1,15 @@
+# python -m cep.train [agent=iac|sr2l|pfm] [arena=...] [pursuers=30] [speed_ratio=1.5] [sensing_ratio=1.5] ...
+# The schema, with a comment documenting every key, is cep/runs/config.py (TrainRun). Groups override this file.
+defaults:
+  - train_schema
+  - run_dirs
+  - _self_
+  - arena: rect200
+  - agent: sr2l
+  - ratios: null
+  - experiment: null
+  - debug: null
+
+hydra:
+  job:
+    name: train

@@ -1,0 +1,70 @@
+"""The package's floors: sim <- agents <- runs <- analysis; imports point down only."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+import cep
+
+FLOORS = ["sim", "agents", "runs", "analysis"]
+PACKAGE = Path(cep.__file__).parent
+
+
+def imported_floors(path: Path) -> set[str]:
+    """The floors a module imports from (absolute ``cep.<floor>`` imports, at any depth of the file)."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = []
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        elif isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "cep" and len(parts) > 1 and parts[1] in FLOORS:
+                found.add(parts[1])
+    return found
+
+
+def test_every_module_lives_on_a_floor_or_is_a_thin_alias():
+    top = {p.stem for p in PACKAGE.glob("*.py")}
+    assert top == {"__init__", "env", "planner", "sr2l", "train", "evaluate", "rollout"}
+    for name in top - {"__init__"}:
+        assert len((PACKAGE / f"{name}.py").read_text().splitlines()) <= 12, f"cep/{name}.py is more than an alias"
+
+
+def test_imports_point_down_only():
+    upward = []
+    for i, floor in enumerate(FLOORS):
+        for path in (PACKAGE / floor).rglob("*.py"):
+            for other in imported_floors(path):
+                if FLOORS.index(other) > i:
+                    upward.append(f"{path.relative_to(PACKAGE)} imports cep.{other}")
+    assert not upward, upward
+
+
+def test_the_check_sees_an_upward_import(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text("import numpy\ndef f():\n    from cep.runs.config import TrainRun\n")
+    assert imported_floors(bad) == {"runs"}
+
+
+def test_the_simulator_loads_neither_torch_nor_hydra():
+    code = ("import sys, gymnasium as gym, cep.sim, cep\n"
+            "env = gym.make(cep.ENV_ID); env.reset(seed=0); env.step(env.action_space.sample())\n"
+            "print(sorted(m for m in ('torch', 'hydra', 'omegaconf', 'stable_baselines3') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip() == "[]"
+
+
+def test_only_the_config_module_imports_hydra_or_omegaconf():
+    offenders = []
+    for path in PACKAGE.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = [node.module] if isinstance(node, ast.ImportFrom) and node.module else \
+                [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if any(n.split(".")[0] in ("hydra", "omegaconf") for n in names):
+                offenders.append(str(path.relative_to(PACKAGE)))
+    assert set(offenders) == {"runs/config.py"}, offenders

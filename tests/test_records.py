@@ -1,0 +1,24 @@
+import json
+
+from cep.runs.records import read_rows, write_json, write_rows
+
+
+def test_rows_round_trip_with_their_types(tmp_path):
+    rows = [{"episode": 1, "reward": -1.5, "escaped": True, "label": "a", "note": None},
+            {"episode": 2, "reward": 0.25, "escaped": False, "label": "b", "note": None}]
+    write_rows(rows, tmp_path / "r.csv", first_fields=["label"])
+    assert (tmp_path / "r.csv").read_text().splitlines()[0] == "label,episode,reward,escaped,note"
+    back = read_rows(tmp_path / "r.csv")
+    assert back == [{k: v for k, v in r.items() if v is not None} for r in rows]  # empty cells are dropped
+    assert isinstance(back[0]["episode"], int) and isinstance(back[1]["reward"], float)
+
+
+def test_no_rows_write_no_file(tmp_path):
+    write_rows([], tmp_path / "none.csv")
+    assert not (tmp_path / "none.csv").exists()
+
+
+def test_json_is_written_whole_and_leaves_no_temporary(tmp_path):
+    path = write_json({"a": [1, 2], "b": None}, tmp_path / "x.json")
+    assert json.loads(path.read_text()) == {"a": [1, 2], "b": None}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.json"]

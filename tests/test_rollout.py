@@ -1,0 +1,37 @@
+import json
+
+import pytest
+
+from cep.runs.rollout import main, play
+from cep.agents.planner import PotentialField
+from cep.agents.policies import PlannerPolicy
+
+
+def test_play_returns_the_outcome_and_one_frame_per_step_plus_the_start():
+    outcome, frames = play({"n_pursuers": 0}, PlannerPolicy(PotentialField()), seed=0)
+    assert outcome["escaped"] and not outcome["captured"] and outcome["takeover_rate"] is None
+    assert len(frames) == outcome["steps"] + 1 and frames[0].shape == (480, 480, 3)
+
+
+def test_the_command_writes_a_gif_a_png_and_the_outcome(tmp_path, capsys):
+    outcome = main(["--seed", "2", "--pursuers", "5", "--out", str(tmp_path), "--fps", "20"])
+    for name in ("episode.gif", "last_frame.png", "outcome.json"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert json.loads((tmp_path / "outcome.json").read_text()) == outcome
+    assert json.loads(capsys.readouterr().out)["gif"] == str(tmp_path / "episode.gif")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--fps", "0"], "--fps: must be an integer >= 1, got 0"),
+    (["--seed", "-1"], "--seed: must be an integer in [0, 4294967295], got -1"),
+    (["--pursuers", "many"], "--pursuers: must be an integer >= 0"),
+    (["--env", "dt"], "--env: expects KEY=VALUE"),
+    (["--model", "nowhere"], "neither a run folder holding model.zip nor a model .zip file"),
+    (["--env", "dt=-1"], "environment: dt=-1: must be a finite number > 0"),
+    (["--env", "colour=1"], "environment:"),
+])
+def test_bad_arguments_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
+    with pytest.raises(SystemExit) as err:
+        main(argv + ["--out", str(tmp_path)])
+    assert err.value.code == 2
+    assert message in capsys.readouterr().err

@@ -100,12 +100,16 @@ def test_wrong_action_shape_and_step_order():
 
 
 @pytest.mark.parametrize("kwargs, message", [
-    (dict(n_pursuers=-1), "n_pursuers=-1: must be an integer >= 0"),
+    (dict(n_pursuers=-1), r"n_pursuers=-1: must be an integer in \[0, 1000\]"),
+    (dict(n_pursuers=1001), r"n_pursuers=1001: must be an integer in \[0, 1000\]"),
+    (dict(n_rays=100_000_000), r"n_rays=100000000: must be an integer in \[1, 3600\]"),
+    (dict(pursuer_max_speed=1e10), r"pursuer_max_speed=10000000000.0: must be <= 320 m/s with dt=0.1 s"),
+    (dict(dt=1e6), r"pursuer_max_speed=10.0: must be <= 3.2e-05 m/s with dt=1e\+06 s"),
     (dict(n_pursuers=2.5), "n_pursuers=2.5: must be an integer"),
     (dict(pursuer_min_speed=12.0), r"pursuer_min_speed=12.0: must be a finite number in \[0, 10\]"),
     (dict(evader_max_speed=math.nan), "evader_max_speed=nan: must be a finite number > 0"),
     (dict(dt=0.0), "dt=0.0: must be a finite number > 0"),
-    (dict(n_rays=0), "n_rays=0: must be an integer >= 1"),
+    (dict(n_rays=0), r"n_rays=0: must be an integer in \[1, 3600\]"),
     (dict(t_max=0), "t_max=0"),
     (dict(ray_frame="body"), "ray_frame='body': must be one of world, heading"),
     (dict(reward_sign=2), "reward_sign=2"),
@@ -129,7 +133,9 @@ def test_bad_parameters_are_named(kwargs, message):
     ({"evader": [1.0]}, "evader"),
     ({"pursuers": [{"heading": 0.0}]}, "position"),
     ({"pursuers": [{"position": [20, 20], "colour": "red"}]}, "unknown key"),
-    ({"pursuers": [{"position": [20, 20], "speed": -1.0}]}, ">= 0"),
+    ({"pursuers": [{"position": [20, 20], "speed": -1.0}]},
+     r"pursuers\[0\].speed=-1.0: must be a finite number in \[0, 320\]"),
+    ({"pursuers": [{"position": [20, 20], "speed": 1e12}]}, r"pursuers\[0\].speed=1000000000000.0"),
     ({"pursuers": [{"position": [500, 20]}]}, "outside the arena"),
     ({"pursuers": {"position": [20, 20]}}, "list"),
 ])

@@ -124,12 +124,13 @@ def test_estimator_on_a_hand_built_situation():
 
 
 def test_estimator_agrees_with_the_env_when_a_move_both_escapes_and_is_caught(make_env, still_pursuer):
-    # the evader steps out across x = 100 while a still pursuer waits on its path: capture wins
+    # the evader steps out across x = 100 past a still pursuer 0.5 m away (just clear of the wall): capture wins
     env = make_env(n_pursuers=0, escape_bonus=10.0, capture_penalty=5.0)
     inner = env.unwrapped
-    env.reset(seed=0, options={"evader": [99.5, 0.0], "pursuers": [still_pursuer(99.9, 0.0)]})
+    env.reset(seed=0, options={"evader": [99.5, 0.0], "pursuers": [still_pursuer(99.0, 0.0)]})
     action = np.array([1.0, 0.0])
     predicted = predict_reward(inner.sensed, action, inner.boundary, inner.reward_params)
     _, reward, terminated, _, info = env.step(action)
     assert terminated and info["captured"] and not info["is_success"]
-    assert predicted == pytest.approx(reward, abs=1e-9) and reward < -5.0
+    assert predicted == pytest.approx(reward, abs=1e-9)
+    assert reward == pytest.approx(-5.0, abs=1e-12)  # the penalty; fleeing straight out from behind has no regret

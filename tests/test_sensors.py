@@ -61,7 +61,9 @@ def test_signed_distance_and_nearest_point():
 def _world_with(pursuers):
     arena = Arena.build("rect200")
     p = np.array(pursuers, dtype=float).reshape(-1, 2)
-    return World(arena.edges, p, np.zeros_like(p), np.zeros(2), 1.0, 10.0, 0.1), p
+    world = World(arena.edges, len(p), 1.0, 0.1)
+    world.place(p, np.zeros_like(p), np.zeros(2), 10.0)
+    return world, p
 
 
 def _lidar(pursuers, n_rays=72, max_range=15.0):
@@ -96,7 +98,7 @@ def test_lidar_sees_the_nearest_of_two_pursuers_on_a_ray():
 def test_lidar_query_ignores_the_boundary_walls():
     # a ray from inside, through the wall, with the LIDAR's filter meets nothing; without it, the wall
     arena = Arena.build("rect200")
-    world = World(arena.edges, np.zeros((0, 2)), np.zeros((0, 2)), np.array([95.0, 0.0]), 1.0, 10.0, 0.1)
+    world = World(arena.edges, 0, 1.0, 0.1)
     assert world.space.segment_query_first((95, 0), (110, 0), 0.0, PURSUER_QUERY_FILTER) is None
     hit = world.space.segment_query_first((95, 0), (110, 0), 0.0, pymunk.ShapeFilter())
-    assert hit is not None and hit.point.x == pytest.approx(100.0)  # the wall's inner face is the edge
+    assert hit is not None and hit.point.x == pytest.approx(100.0)  # the wall is the edge

@@ -15,9 +15,13 @@ from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
 from cep.sim.reward import boundary_levels, lidar_levels, state, time_factor, transition_reward
 from cep.sim.sensors import Boundary, lidar_ranges, ray_directions
 from cep.sim.types import RewardParams, Sensed
-from cep.sim.world import World, evader_velocity
+from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
 
 RAY_FRAMES = ("world", "heading")
+#: limits where there is no natural one, so that nothing large is allocated or run by mistake: a step costs
+#: ~1 us of physics per pursuer per substep and ~4 us per LIDAR ray cast; 1000 pursuers fill rect200 every 6 m
+MAX_PURSUERS = 1000
+MAX_RAYS = 3600  # 0.1 degree between rays
 _OPTION_KEYS = {"evader", "pursuers"}
 _PURSUER_KEYS = {"position", "heading", "speed", "sensing_radius"}
 
@@ -107,8 +111,8 @@ class ConfinementEscapeEnv(gym.Env):
                  max_boundary_distance: float | None = None, start_center: Sequence[float] = (0.0, 0.0),
                  start_size: float = 20.0, ray_frame: str = "world", reward_sign: float = -1.0,
                  escape_bonus: float = 0.0, capture_penalty: float = 0.0, render_mode: str | None = None):
-        checks.integer("n_pursuers", n_pursuers, low=0)
-        checks.integer("n_rays", n_rays, low=1)
+        checks.integer("n_pursuers", n_pursuers, low=0, high=MAX_PURSUERS)
+        checks.integer("n_rays", n_rays, low=1, high=MAX_RAYS)
         checks.integer("t_max", t_max, low=1)
         for name, value in dict(evader_max_speed=evader_max_speed, pursuer_max_speed=pursuer_max_speed,
                                 evader_sensing_radius=evader_sensing_radius,
@@ -129,6 +133,10 @@ class ConfinementEscapeEnv(gym.Env):
         checks.choice("render_mode", render_mode, (None, *self.metadata["render_modes"]))
         if max_boundary_distance is not None:
             checks.positive("max_boundary_distance", max_boundary_distance)
+        self.max_patrol_speed = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * pursuer_radius / dt
+        checks.require(substeps_needed(pursuer_max_speed, dt, pursuer_radius) <= MAX_SUBSTEPS, "pursuer_max_speed",
+                       pursuer_max_speed, f"must be <= {self.max_patrol_speed:g} m/s with dt={dt:g} s and "
+                       f"pursuer_radius={pursuer_radius:g} m (at most {MAX_SUBSTEPS} physics substeps a step)")
 
         self.arena = Arena.build(arena, start_center, start_size)
         self.max_boundary_distance = float(max_boundary_distance or self.arena.max_boundary_distance)
@@ -149,8 +157,8 @@ class ConfinementEscapeEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
         self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
-        self.world: World | None = None
-        self._done = True
+        self.world = World(self.arena.edges, self.n_pursuers, self.pursuer_radius, self.dt)
+        self._done = True  # until the first reset
 
     # -- episode -----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -175,8 +183,10 @@ class ConfinementEscapeEnv(gym.Env):
 
         self.patrol_speeds, self.sensing_radii = speeds, radii
         velocities = np.column_stack([np.cos(headings), np.sin(headings)]) * speeds[:, None]
-        max_speed = max(self.pursuer_speed_range[1], float(speeds.max(initial=0.0)))
-        self.world = World(self.arena.edges, positions, velocities, evader, self.pursuer_radius, max_speed, self.dt)
+        if len(positions) != self.world.n_pursuers:  # only a reset option changes the count: a world for it
+            self.world = World(self.arena.edges, len(positions), self.pursuer_radius, self.dt)
+        fastest = max(self.pursuer_speed_range[1], float(speeds.max(initial=0.0)))
+        self.world.place(positions, velocities, evader, fastest)
         self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
         self._chasing = np.zeros(len(positions), dtype=bool)
         self.t = 0
@@ -187,7 +197,7 @@ class ConfinementEscapeEnv(gym.Env):
         return obs, self._info(escaped=False, captured=False, timed_out=False)
 
     def step(self, action):
-        if self.world is None or self._done:
+        if self._done:
             raise RuntimeError("the episode is over (or never started): call reset() before step()")
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (2,):
@@ -210,7 +220,9 @@ class ConfinementEscapeEnv(gym.Env):
         self._update_geometry()
         closest = min_distance_during_step(p_before, self._pursuer_pos, e_before, self._evader_pos)
         captured = closest < self.capture_radius
-        escaped = (not captured) and self._boundary_distance < 0
+        # SPEC 1: the path leaving the arena escapes, even across a slit thinner than a step; capture wins a tie
+        escaped = (not captured) and (self._boundary_distance < 0 or self.boundary.path_leaves(e_before,
+                                                                                                self._evader_pos))
         reward = transition_reward(sensed, self._evader_pos, self._pursuer_pos[sensed_idx], self._boundary_distance,
                                    self.reward_params, escaped=escaped, captured=captured)
         obs = self._observe()
@@ -341,7 +353,7 @@ class ConfinementEscapeEnv(gym.Env):
             speed = entry.get("speed", rng.uniform(*self.pursuer_speed_range))
             radius = entry.get("sensing_radius", rng.uniform(*self.pursuer_sensing_range))
             checks.number(f"reset option pursuers[{i}].heading", heading)
-            checks.number(f"reset option pursuers[{i}].speed", speed, low=0.0)
+            checks.number(f"reset option pursuers[{i}].speed", speed, low=0.0, high=self.max_patrol_speed)
             checks.number(f"reset option pursuers[{i}].sensing_radius", radius, low=0.0)
             headings.append(heading), speeds.append(speed), radii.append(radius)
         return (np.reshape(positions, (-1, 2)), np.asarray(headings, float), np.asarray(speeds, float),

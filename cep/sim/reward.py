@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from cep.sim.pursuers import min_distance_during_step
-from cep.sim.sensors import Boundary, nearest_point
+from cep.sim.sensors import Boundary, nearest_point, path_leaves
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import evader_velocity
 
@@ -134,4 +134,6 @@ def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, bound
         pursuers, pursuers_next, evader, evader_next) < capture_radius
     r = regret(t_next, t_max, evader, evader_next, pursuers, pursuers_next, pursuer_velocities, boundary_distance,
                d_b_next, evader_max_speed, max_range, dt)
-    return r, d_b_next < 0 and not captured, captured  # capture wins a tie, as in the env
+    escaped = not captured and (not inside or path_leaves(evader[0], evader[1], evader_next[0], evader_next[1],
+                                                          edge_starts, edge_vectors, inv_edge_sq))
+    return r, escaped, captured  # capture wins a tie, as in the env

@@ -59,6 +59,11 @@ class Boundary:
         """Even-odd crossing test: is ``point`` inside the polygon?"""
         return bool(nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)[3])
 
+    def path_leaves(self, start: np.ndarray, end: np.ndarray) -> bool:
+        """Does any point of the segment ``start -> end`` lie outside the polygon (SPEC 1's escape)?"""
+        return bool(path_leaves(float(start[0]), float(start[1]), float(end[0]), float(end[1]), self.a, self.e,
+                                self.inv_ee))
+
 
 @njit(cache=True)
 def _ray_ranges(ox, oy, dirs, a, e, out):
@@ -94,6 +99,43 @@ def nearest_point(px, py, a, e, inv_ee):
         if (ay > py) != (ay + ey > py) and px < ax + (py - ay) * ex / ey:  # even-odd: edge crosses the +x ray
             crossings += 1
     return math.sqrt(best), bx, by, crossings % 2 == 1
+
+
+@njit(cache=True)
+def path_leaves(px, py, qx, qy, a, e, inv_ee):
+    """Does the segment p -> q leave the polygon (edges: starts ``a``, vectors ``e``)? p is taken inside.
+
+    The segment is cut where it crosses an edge; it leaves if its end, or the middle of any piece
+    between two crossings, is outside (even-odd). Exact for any simple polygon, however thin the
+    outside strip it crosses; a path that only runs along an edge or touches a vertex stays inside.
+    """
+    dx, dy = qx - px, qy - py
+    cuts = np.empty(a.shape[0] + 2)
+    n = 0
+    cuts[n] = 0.0
+    n += 1
+    for j in range(a.shape[0]):
+        denom = dx * e[j, 1] - dy * e[j, 0]
+        if denom == 0.0:
+            continue
+        wx, wy = a[j, 0] - px, a[j, 1] - py
+        s = (wx * e[j, 1] - wy * e[j, 0]) / denom
+        u = (wx * dy - wy * dx) / denom
+        if 0.0 < s < 1.0 and 0.0 <= u <= 1.0:
+            cuts[n] = s
+            n += 1
+    cuts[n] = 1.0
+    n += 1
+    if not nearest_point(qx, qy, a, e, inv_ee)[3]:
+        return True
+    if n == 2:  # no crossing: the whole path is on the inside
+        return False
+    cuts = np.sort(cuts[:n])
+    for k in range(n - 1):
+        mid = 0.5 * (cuts[k] + cuts[k + 1])
+        if not nearest_point(px + mid * dx, py + mid * dy, a, e, inv_ee)[3]:
+            return True
+    return False
 
 
 @njit(cache=True)

@@ -1,11 +1,17 @@
 """The pymunk world: boundary segments, pursuer and evader bodies, collision filters, stepping.
 
-Physics only: no rewards, no policies. The boundary is a set of static, perfectly elastic,
-frictionless segments that collide with pursuers only, so a pursuer is deflected (velocity
-reflected about the wall normal, speed kept) and the evader passes through to escape. Each
-segment is thick (radius ``WALL_RADIUS``) and shifted outwards by that radius, so its inner face
-is exactly the arena's edge while a fast pursuer cannot tunnel through it in one step.
-Pursuers pass through each other (the paper gives no collision between them).
+Physics only: no rewards, no policies. The boundary is a chain of static, perfectly elastic,
+frictionless segments of zero thickness lying exactly on the arena's edges; they collide with
+pursuers only, so a pursuer is deflected (velocity reflected about the wall normal, speed kept)
+and the evader passes through to escape. A pursuer (a circle of radius r) is deflected correctly
+as long as its centre never reaches a wall line within one physics step, so each env step is
+split into substeps in which no pursuer travels more than r / 2: exact for any simple polygon,
+with slits, spikes and reflex corners, at any speed. Pursuers pass through each other (the paper
+gives no collision between them).
+
+One ``World`` serves every episode of an env with the same pursuer count: :meth:`World.place`
+moves the bodies to a new start in one batch call and first drops the contact state pymunk
+caches between steps, so an episode never depends on the one before it.
 """
 
 from __future__ import annotations
@@ -24,55 +30,59 @@ EVADER_CATEGORY = 0b100
 #: the LIDAR's filter: it sees pursuer shapes only (pymunk 7 queries would include sensors otherwise)
 PURSUER_QUERY_FILTER = pymunk.ShapeFilter(mask=PURSUER_CATEGORY)
 
-_FIELDS = pbatch.BodyFields.POSITION | pbatch.BodyFields.VELOCITY
+#: a pursuer travels at most this fraction of its radius per physics substep
+TRAVEL_PER_SUBSTEP = 0.5
+#: the most substeps an env step may take: a pursuer may cover at most 32 of its radii per env step
+#: (e.g. 32 m at dt = 0.1 s: 320 m/s); each substep costs about one space step (~4 us at 30 pursuers)
+MAX_SUBSTEPS = 64
 
-#: the walls' half-thickness (m); a circle is caught as long as it moves less than its radius + this per step
-WALL_RADIUS = 2.0
+_PLACE = pbatch.BodyFields.POSITION | pbatch.BodyFields.VELOCITY
+_PARKED = 1e6  # where bodies wait while the contact cache is dropped: far from every wall and each other
+
+
+def substeps_needed(max_speed: float, dt: float, pursuer_radius: float) -> int:
+    """Physics substeps per env step so that no pursuer travels more than ``TRAVEL_PER_SUBSTEP`` radii in one."""
+    return max(1, math.ceil(max_speed * dt / (TRAVEL_PER_SUBSTEP * pursuer_radius)))
 
 
 class World:
-    """One episode's pymunk ``Space``: build a fresh one per reset, so episodes are independent.
+    """The pymunk ``Space`` of an env: walls, ``n_pursuers`` pursuer bodies and the evader body.
 
-    Pursuer positions and velocities move between numpy and pymunk in one batch call each way.
-    A circle is deflected correctly while its centre has not crossed a wall's core line, i.e. as
-    long as it travels less than ``radius + WALL_RADIUS`` per step; ``substeps`` splits ``dt``
-    so that no pursuer travels more than half that (one substep up to 15 m/s at dt = 0.1).
+    Positions and velocities move between numpy and pymunk in one batch call each way. Build it
+    once; :meth:`place` starts an episode.
     """
 
-    def __init__(self, edges: np.ndarray, pursuer_positions: np.ndarray, pursuer_velocities: np.ndarray,
-                 evader_position: np.ndarray, pursuer_radius: float, max_pursuer_speed: float, dt: float):
-        self.dt = float(dt)
-        self.substeps = max(1, math.ceil(max_pursuer_speed * dt / (0.5 * (pursuer_radius + WALL_RADIUS))))
-        self._sub_dt = self.dt / self.substeps
+    def __init__(self, edges: np.ndarray, n_pursuers: int, pursuer_radius: float, dt: float):
+        self.dt, self.pursuer_radius, self.n_pursuers = float(dt), float(pursuer_radius), int(n_pursuers)
+        self.substeps, self._sub_dt = 1, self.dt
         space = pymunk.Space()
         space.iterations = 4
         wall_filter = pymunk.ShapeFilter(categories=BOUNDARY_CATEGORY, mask=PURSUER_CATEGORY)
         walls = []
-        for a, b in wall_segments(edges, WALL_RADIUS):
-            seg = pymunk.Segment(space.static_body, tuple(a), tuple(b), WALL_RADIUS)
+        for a, b in edges:
+            seg = pymunk.Segment(space.static_body, tuple(a), tuple(b), 0.0)
             seg.elasticity, seg.friction, seg.filter = 1.0, 0.0, wall_filter
             walls.append(seg)
+        for k, seg in enumerate(walls):  # a closed chain: a circle sliding over a joint meets no edge's end
+            seg.set_neighbors(tuple(edges[k - 1][0]), tuple(edges[(k + 1) % len(edges)][1]))
         space.add(*walls)
 
         pursuer_filter = pymunk.ShapeFilter(categories=PURSUER_CATEGORY, mask=BOUNDARY_CATEGORY)
         self.pursuer_bodies = []
-        for pos, vel in zip(pursuer_positions, pursuer_velocities):
+        for k in range(self.n_pursuers):
             body = pymunk.Body(1.0, math.inf)  # infinite moment: a pursuer never spins
-            body.position, body.velocity = tuple(pos), tuple(vel)
+            body.position = (_PARKED + 10.0 * k, _PARKED)
             shape = pymunk.Circle(body, pursuer_radius)
             shape.elasticity, shape.friction, shape.filter = 1.0, 0.0, pursuer_filter
             space.add(body, shape)
             self.pursuer_bodies.append(body)
-
         # The evader is a kinematic point: pymunk integrates its commanded velocity; it collides with nothing.
         self.evader_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        self.evader_body.position = tuple(evader_position)
         space.add(self.evader_body)
         self.space = space
 
-        # Reads go through a buffer pymunk grows itself; writes through one that wraps our own
-        # velocity array (set once, edited in place). Sharing one buffer would let pymunk realloc
-        # memory that numpy owns.
+        # Reads go through a buffer pymunk grows itself; writes through buffers that wrap our own arrays
+        # (set once, edited in place). Sharing one buffer would let pymunk realloc memory that numpy owns.
         self._read_buffer = pbatch.Buffer()
         ids = self._body_ids()
         row = {body_id: k for k, body_id in enumerate(ids)}
@@ -83,16 +93,46 @@ class World:
         self._velocities = np.zeros((len(ids), 2))
         self._write_buffer = pbatch.Buffer()
         self._write_buffer.set_float_buf(self._velocities)
+        self._placement = np.zeros((len(ids), 4))  # x, y, vx, vy in pymunk's body order
+        self._place_buffer = pbatch.Buffer()
+        self._place_buffer.set_float_buf(self._placement)
+        self._parked = np.column_stack([_PARKED + 10.0 * np.arange(len(ids)), np.full(len(ids), _PARKED),
+                                        np.zeros(len(ids)), np.zeros(len(ids))])
 
     def _body_ids(self) -> list[int]:
         buf = pbatch.Buffer()
         pbatch.get_space_bodies(self.space, pbatch.BodyFields.BODY_ID, buf)
         return list(memoryview(buf.int_buf()).cast("P"))
 
+    def place(self, pursuer_positions: np.ndarray, pursuer_velocities: np.ndarray, evader_position: np.ndarray,
+              max_pursuer_speed: float) -> None:
+        """Start an episode: every body at its start, the cached contacts of the last episode dropped, and
+        the substeps sized for this episode's fastest pursuer."""
+        self.substeps = substeps_needed(max_pursuer_speed, self.dt, self.pursuer_radius)
+        self._sub_dt = self.dt / self.substeps
+        # 1. Park every body, at rest, far from the walls and drop every cached arbiter in one tiny step:
+        #    pymunk warm-starts a contact from its cached impulses, which would carry one episode into the next.
+        self._placement[:] = self._parked
+        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+        persistence = self.space.collision_persistence
+        self.space.collision_persistence = 0
+        self.space.step(1e-9)
+        self.space.collision_persistence = persistence
+        # 2. The start positions, still at rest, and one more tiny step: it moves nothing (v = 0) but brings the
+        #    spatial index up to date, so the first observation's LIDAR queries see every pursuer.
+        self._placement[self._rows, 0:2] = pursuer_positions
+        self._placement[self._evader_row, 0:2] = evader_position
+        self._placement[:, 2:4] = 0.0
+        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+        self.space.step(1e-9)
+        # 3. The start velocities.
+        self._placement[self._rows, 2:4] = pursuer_velocities
+        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(pursuer positions (m, 2), pursuer velocities (m, 2), evader position (2,)), fresh arrays."""
         self._read_buffer.clear()
-        pbatch.get_space_bodies(self.space, _FIELDS, self._read_buffer)
+        pbatch.get_space_bodies(self.space, _PLACE, self._read_buffer)
         rec = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 4).copy()
         if not np.isfinite(rec).all():  # pymunk propagates a NaN silently: stop at the first one
             raise RuntimeError("the physics produced a non-finite body state; the episode cannot continue")
@@ -106,32 +146,6 @@ class World:
         pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._write_buffer)
         for _ in range(self.substeps):
             self.space.step(self._sub_dt)
-
-
-def wall_segments(edges: np.ndarray, radius: float) -> np.ndarray:
-    """Core lines ``(E, 2, 2)`` of thick walls whose inner faces are the arena's edges.
-
-    Each counter-clockwise edge is shifted outwards by ``radius``. At a reflex (inward) vertex a
-    wall's rounded end would bulge into the arena, so both walls there are shortened until their
-    end caps only touch the neighbouring edge's line. No wall is shortened past its middle: in a
-    feature narrower than about ``2 * radius`` the rounded ends still reach into it.
-    """
-    a, b = edges[:, 0, :], edges[:, 1, :]
-    length = np.linalg.norm(b - a, axis=1)
-    u = (b - a) / length[:, None]
-    n = np.column_stack([u[:, 1], -u[:, 0]])  # outward normals
-    trim_start, trim_end = np.zeros(len(edges)), np.zeros(len(edges))
-    for j in range(len(edges)):  # vertex b_j joins edge j to edge k
-        k = (j + 1) % len(edges)
-        if u[j, 0] * u[k, 1] - u[j, 1] * u[k, 0] >= 0:  # convex (left turn): no bulge
-            continue
-        # trim along each edge, away from the vertex, so the cap is `radius` outside the other edge's line
-        trim_end[j] = radius * (1 - n[j] @ n[k]) / (-u[j] @ n[k])
-        trim_start[k] = radius * (1 - n[k] @ n[j]) / (u[k] @ n[j])
-    trim_start, trim_end = np.minimum(trim_start, length / 2), np.minimum(trim_end, length / 2)
-    start = a + radius * n + trim_start[:, None] * u
-    end = b + radius * n - trim_end[:, None] * u
-    return np.stack([start, end], axis=1)
 
 
 @njit(cache=True)

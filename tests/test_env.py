@@ -1,11 +1,14 @@
 import math
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+import cep
 from cep.sim.env import ConfinementEscapeEnv
+from cep.sim.reward import predict_reward
 
 ZERO = np.zeros(2, dtype=np.float32)
 
@@ -242,3 +245,124 @@ def test_heading_frame_rotates_the_rays(make_env):
     world.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs_w, *_ = world.step(np.array([0.0, 1.0], dtype=np.float32))
     np.testing.assert_allclose(obs, np.roll(obs_w, -1), atol=1e-6)
+
+
+SLIT = [(-100, -100), (100, -100), (100, 100), (0.25, 100), (0.25, 40), (-0.25, 40), (-0.25, 100), (-100, 100)]
+
+
+def test_a_step_across_a_slit_thinner_than_the_step_escapes(make_env):
+    # SPEC 1: from (-0.75, 50) to (0.75, 50) the path crosses the 0.5 m wide outside slit x in [-0.25, 0.25]
+    env = make_env(arena=SLIT, n_pursuers=0, escape_bonus=10.0)
+    inner = env.unwrapped
+    env.reset(seed=0, options={"evader": [-0.75, 50.0]})
+    assert inner.boundary.contains(np.array([0.75, 50.0]))  # the end of the step is inside again
+    predicted = predict_reward(inner.sensed, np.array([1.0, 0.0]), inner.boundary, inner.reward_params)
+    _, reward, terminated, _, info = env.step(np.array([1.0, 0.0]))  # 15 m/s * 0.1 s = 1.5 m east
+    assert terminated and info["is_success"] and not info["captured"]
+    assert reward == pytest.approx(predicted) and reward > 5.0  # the estimator sees the same escape
+
+
+def test_a_path_along_the_inside_of_a_slit_does_not_escape(make_env):
+    env = make_env(arena=SLIT, n_pursuers=0)
+    env.reset(seed=0, options={"evader": [-1.0, 45.0]})
+    _, _, terminated, _, info = env.step(np.array([0.0, 1.0], dtype=np.float32))  # north, 0.75 m beside the slit
+    assert not terminated and not info["is_success"]
+
+
+def test_path_leaves_by_hand():
+    from cep.sim.arena import Arena
+    from cep.sim.geometry import Boundary, ray_directions
+
+    b = Boundary(Arena.build(SLIT).edges, ray_directions(4))
+    assert b.path_leaves(np.array([-0.75, 50.0]), np.array([0.75, 50.0]))  # out and back in
+    assert not b.path_leaves(np.array([-0.75, 30.0]), np.array([0.75, 30.0]))  # below the slit's end
+    assert b.path_leaves(np.array([99.0, 0.0]), np.array([101.0, 0.0]))  # ends outside
+    assert not b.path_leaves(np.array([0.0, 0.0]), np.array([0.0, 0.0]))  # standing still inside
+
+
+def random_star(rng, n=40):
+    """A star-convex polygon about the origin: n vertices at sorted random angles and random radii (spiky)."""
+    angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+    radii = rng.uniform(25.0, 110.0, n)
+    return np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]).tolist()
+
+
+def test_pursuers_stay_inside_spiky_arenas_and_bounce_only_on_walls(make_env):
+    import shapely
+
+    from cep.agents.planner import PotentialField
+
+    rng = np.random.default_rng(2026)
+    planner = PotentialField()
+    steps = bounces = 0
+    for _ in range(10):
+        env = make_env(arena=random_star(rng), n_pursuers=30, pursuer_max_speed=15.0, pursuer_min_speed=7.5)
+        inner = env.unwrapped
+        polygon = inner.arena.polygon
+        for episode in range(20):
+            env.reset(seed=episode)
+            while True:
+                p0, v0 = inner.pursuer_positions.copy(), inner.pursuer_velocities.copy()
+                action = planner.action(inner.sensed) if episode % 2 else np.zeros(2)  # half stand still
+                _, _, terminated, truncated, _ = env.step(action)
+                p1, v1, chasing = inner.pursuer_positions, inner.pursuer_velocities, inner.chasing
+                assert shapely.contains_xy(polygon, p1[:, 0], p1[:, 1]).all(), "a pursuer centre left the arena"
+                steps += len(p1)
+                # a patrolling pursuer that changed heading must have been within reach of a wall
+                patrol = ~chasing & (np.hypot(*v0.T) > 0)
+                turned = patrol & (np.abs(np.cross(v0, v1)) > 1e-6 * np.hypot(*v0.T) * np.hypot(*v1.T))
+                for i in np.flatnonzero(turned):
+                    reach = inner.pursuer_radius + np.hypot(*v0[i]) * inner.dt
+                    near = min(abs(inner.boundary.nearest(p)[0]) for p in (p0[i], p1[i]))
+                    assert near <= reach + 1e-9, f"a bounce {near:.2f} m from the nearest wall"
+                    bounces += 1
+                if terminated or truncated:
+                    break
+    assert steps > 100_000 and bounces > 1000, (steps, bounces)  # the test saw plenty of both
+
+
+TRACE_CODE = """
+import hashlib, sys
+import numpy as np
+import gymnasium as gym
+import cep
+
+def trace(env, seed):
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    digest = hashlib.sha256(obs.tobytes())
+    while True:
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        digest.update(obs.tobytes())
+        digest.update(np.float64(reward).tobytes())
+        digest.update(env.unwrapped.pursuer_positions.tobytes())
+        digest.update(repr(sorted(info.items())).encode())
+        if terminated or truncated:
+            return digest.hexdigest()
+"""
+
+
+@pytest.mark.slow
+def test_the_thousandth_episode_of_a_process_equals_the_first_of_a_fresh_one(root):
+    import subprocess
+    import sys
+
+    namespace = {}
+    exec(TRACE_CODE, namespace)
+    env = gym.make(cep.ENV_ID, arena="l_shape")
+    for seed in range(999):  # 999 other episodes first: contacts, spatial indexes and buffers get a history
+        namespace["trace"](env, 10_000 + seed)
+    late = namespace["trace"](env, 7)
+    fresh = subprocess.run([sys.executable, "-c", TRACE_CODE + "\nenv = gym.make(cep.ENV_ID, arena='l_shape')\n"
+                            "print(trace(env, 7))"], cwd=root, capture_output=True, text=True, timeout=300)
+    assert fresh.returncode == 0, fresh.stderr[-2000:]
+    assert late == fresh.stdout.strip()
+
+
+def test_a_non_finite_body_state_stops_the_episode(make_env):
+    env = make_env(n_pursuers=3)
+    inner = env.unwrapped
+    env.reset(seed=0)
+    inner.world.step(np.full((3, 2), np.nan), (0.0, 0.0))  # pymunk itself would carry the NaN on silently
+    with pytest.raises(RuntimeError, match="non-finite"):
+        env.step(ZERO)

@@ -5,7 +5,7 @@ import pytest
 
 from cep.sim.arena import Arena
 from cep.sim.reward import boundary_levels, lidar_levels, predict_reward, state, time_factor
-from cep.sim.sensors import Boundary, ray_directions
+from cep.sim.geometry import Boundary, ray_directions
 from cep.sim.types import RewardParams, Sensed
 
 T_F1 = (1 - 1 / 300) / 2  # Eq. (timefactor) at the end of the first step

@@ -6,7 +6,8 @@ import pytest
 import pymunk
 
 from cep.sim.arena import Arena
-from cep.sim.sensors import Boundary, lidar_ranges, ray_directions
+from cep.sim.geometry import Boundary, ray_directions
+from cep.sim.sensors import lidar_ranges
 from cep.sim.world import PURSUER_QUERY_FILTER, World
 
 
@@ -70,7 +71,7 @@ def _lidar(pursuers, n_rays=72, max_range=15.0):
     world, p = _world_with(pursuers)
     origin = np.zeros(2)
     offsets = p - origin
-    return lidar_ranges(world.space, origin, ray_directions(n_rays), max_range, offsets,
+    return lidar_ranges(world, origin, ray_directions(n_rays), max_range, offsets,
                         np.hypot(offsets[:, 0], offsets[:, 1]), 1.0)
 
 

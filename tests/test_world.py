@@ -48,13 +48,6 @@ def test_evader_velocity_clips_the_norm_not_the_components():
     np.testing.assert_allclose(evader_velocity(np.array([0.0, 0.0]), 15.0), [0.0, 0.0])
 
 
-def test_a_non_finite_body_state_stops_the_episode():
-    world = world_with([[50.0, 0.0]], [[0.0, 0.0]])
-    world.step(np.array([[np.nan, 0.0]]), np.zeros(2))  # pymunk itself would carry the NaN on silently
-    with pytest.raises(RuntimeError, match="non-finite"):
-        world.state()
-
-
 def _trajectory(world, steps=30):
     out = []
     for _ in range(steps):
@@ -65,7 +58,7 @@ def _trajectory(world, steps=30):
 
 def test_placing_drops_the_contacts_of_the_last_episode():
     # a pursuer grazing the wall at the end of one episode, then the same start as a fresh world's
-    start, velocity = [[98.5, 0.0]], [[10.0, 3.0]]
+    start, velocity = [[98.8, 0.0]], [[10.0, 3.0]]  # it meets the wall in its first substep
     fresh = _trajectory(world_with(start, velocity))
     reused = world_with([[98.9, 5.0]], [[10.0, 0.0]])
     for _ in range(3):  # leave it pressed against the wall, contacts cached

@@ -18,6 +18,7 @@ from shapely.geometry import Polygon, box, shape
 from shapely.validation import explain_validity
 
 from cep.sim import checks
+from cep.sim.geometry import Boundary, clear_of_boundary
 
 def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """An axis-aligned ``width`` x ``height`` rectangle centred on ``center`` (the paper's arena)."""
@@ -183,7 +184,11 @@ class Arena:
     start_center: tuple[float, float]
     edges: np.ndarray
     max_boundary_distance: float
-    _regions: dict = field(default_factory=dict, repr=False, compare=False)  # clearance -> prepared region
+    _regions: dict = field(default_factory=dict, repr=False, compare=False)  # clearance -> pursuers' start box
+
+    def __post_init__(self):
+        self._boundary = Boundary(self.edges)
+        self._start_box = tuple(float(b) for b in self.start.bounds)
 
     @classmethod
     def build(cls, spec: Any, start_center: Sequence[float] = (0.0, 0.0), start_size: float = 20.0) -> "Arena":
@@ -205,22 +210,30 @@ class Arena:
         return cls(poly, start, start_center, edges, r_b)
 
     def sample_pursuer_positions(self, rng: np.random.Generator, n: int, clearance: float) -> np.ndarray:
-        """``n`` points uniform in the arena minus the start region, ``clearance`` from the boundary."""
-        region = self._regions.get(clearance)
-        if region is None:  # built once per clearance: shapely's buffer and difference cost more than a step
+        """``n`` points uniform in the arena minus the start region, at least ``clearance`` from the boundary."""
+        box_lo, box_hi = self._region_box(clearance)
+        sx0, sy0, sx1, sy1 = self._start_box
+        boundary = self._boundary
+        out = np.empty((0, 2))
+        while len(out) < n:  # rejection sampling, compiled; the acceptance rate is the area ratio
+            batch = rng.uniform(box_lo, box_hi, size=(max(2 * (n - len(out)), 16), 2))
+            keep = clear_of_boundary(batch, boundary.a, boundary.e, boundary.inv_ee, clearance)
+            keep &= ~((batch[:, 0] >= sx0) & (batch[:, 0] <= sx1) & (batch[:, 1] >= sy0) & (batch[:, 1] <= sy1))
+            out = np.concatenate([out, batch[keep]])
+        return out[:n]
+
+    def _region_box(self, clearance: float) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The bounding box of where pursuers may start; checked once per clearance that there is room."""
+        found = self._regions.get(clearance)
+        if found is None:
             region = self.polygon.buffer(-clearance).difference(self.start)
             if region.is_empty or region.area <= 0:
                 raise ValueError(
                     f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
-            shapely.prepare(region)
-            self._regions[clearance] = region
-        x0, y0, x1, y1 = region.bounds
-        out = np.empty((0, 2))
-        while len(out) < n:  # rejection sampling, vectorised; the acceptance rate is the area ratio
-            batch = rng.uniform((x0, y0), (x1, y1), size=(max(2 * (n - len(out)), 16), 2))
-            out = np.concatenate([out, batch[shapely.contains_xy(region, batch[:, 0], batch[:, 1])]])
-        return out[:n]
+            x0, y0, x1, y1 = region.bounds
+            self._regions[clearance] = found = ((x0, y0), (x1, y1))
+        return found
 
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
-        x0, y0, x1, y1 = self.start.bounds
+        x0, y0, x1, y1 = self._start_box
         return rng.uniform((x0, y0), (x1, y1))

@@ -8,12 +8,14 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from numba import njit
 
 from cep.sim import checks
 from cep.sim.arena import Arena
+from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
-from cep.sim.reward import boundary_levels, lidar_levels, state, time_factor, transition_reward
-from cep.sim.sensors import Boundary, lidar_ranges, ray_directions
+from cep.sim.reward import observation, outcome, regret, reward_value
+from cep.sim.sensors import cast_rays, candidate_rays
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
 
@@ -159,6 +161,12 @@ class ConfinementEscapeEnv(gym.Env):
         self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
         self.world = World(self.arena.edges, self.n_pursuers, self.pursuer_radius, self.dt)
         self._done = True  # until the first reset
+        # The step's working arrays (filled in place by the compiled kernels, so no array is boxed per call)
+        n = self.n_rays
+        self._ray_dirs = self.boundary.directions
+        self._boundary_ranges, self._d_l, self._d_b = np.zeros(n), np.zeros(n), np.zeros(n)
+        self._cast_out = np.zeros(n, dtype=np.intp)
+        self._size_pursuer_arrays(self.n_pursuers)
 
     # -- episode -----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -183,16 +191,19 @@ class ConfinementEscapeEnv(gym.Env):
 
         self.patrol_speeds, self.sensing_radii = speeds, radii
         velocities = np.column_stack([np.cos(headings), np.sin(headings)]) * speeds[:, None]
-        if len(positions) != self.world.n_pursuers:  # only a reset option changes the count: a world for it
-            self.world = World(self.arena.edges, len(positions), self.pursuer_radius, self.dt)
+        m = len(positions)
+        if m != self.world.n_pursuers:  # only a reset option changes the count: a world for it
+            self.world = World(self.arena.edges, m, self.pursuer_radius, self.dt)
         fastest = max(self.pursuer_speed_range[1], float(speeds.max(initial=0.0)))
         self.world.place(positions, velocities, evader, fastest)
         self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
-        self._chasing = np.zeros(len(positions), dtype=bool)
+        if len(self._chasing) != m:
+            self._size_pursuer_arrays(m)
+        self._chasing[:] = False
+        self._n_chasing = 0
         self.t = 0
         self._done = False
         self.evader_path = [self._evader_pos]
-        self._update_geometry()
         obs = self._observe()
         return obs, self._info(escaped=False, captured=False, timed_out=False)
 
@@ -204,55 +215,56 @@ class ConfinementEscapeEnv(gym.Env):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         if not (math.isfinite(a[0]) and math.isfinite(a[1])):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        sensed, sensed_idx = self._sensed, self._sensed_idx
-        v_evader = evader_velocity(a, self.evader_max_speed)
-        if v_evader[0] != 0 or v_evader[1] != 0:
-            self.evader_heading = math.atan2(v_evader[1], v_evader[0])
-        commanded, self._chasing = pursuer_velocities(
-            self._pursuer_pos, self._pursuer_vel, self.patrol_speeds, self.sensing_radii,
-            self.pursuer_speed_range[1], self._evader_pos)
-        p_before, e_before = self._pursuer_pos, self._evader_pos
-        self.world.step(commanded, v_evader)
+        vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
+                                            self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
+                                            self._evader_pos, self._commanded, self._chasing)
+        if vx != 0 or vy != 0:
+            self.evader_heading = math.atan2(vy, vx)
+        # what was sensed when the action was chosen: Eq. (reward)'s pursuers
+        before, sensed_before, p_before, e_before = self._sensed, self._sensed_idx, self._pursuer_pos, self._evader_pos
+        self.world.step(self._commanded, (vx, vy))
         self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
         self.t += 1
         self.evader_path.append(self._evader_pos)
-
-        self._update_geometry()
-        closest = min_distance_during_step(p_before, self._pursuer_pos, e_before, self._evader_pos)
-        captured = closest < self.capture_radius
-        # SPEC 1: the path leaving the arena escapes, even across a slit thinner than a step; capture wins a tie
-        escaped = (not captured) and (self._boundary_distance < 0 or self.boundary.path_leaves(e_before,
-                                                                                                self._evader_pos))
-        reward = transition_reward(sensed, self._evader_pos, self._pursuer_pos[sensed_idx], self._boundary_distance,
-                                   self.reward_params, escaped=escaped, captured=captured)
         obs = self._observe()
+        b = self.boundary
+        regret_value, escaped, captured = _step_outcome(
+            float(self.t), float(self.t_max), p_before, self._pursuer_pos, e_before, self._evader_pos, sensed_before,
+            before.pursuer_velocities, before.boundary_distance, self._boundary_distance, self.evader_max_speed,
+            self.evader_sensing_radius, self.dt, self.capture_radius, b.a, b.e, b.inv_ee)
+        reward = reward_value(regret_value, escaped, captured, self.reward_params)
         terminated = escaped or captured
         timed_out = (not terminated) and self.t >= self.t_max
         self._done = terminated or timed_out
         return obs, float(reward), terminated, timed_out, self._info(escaped, captured, timed_out)
 
-    # -- sensing -------------------------------------------------------------------------------
-    def _update_geometry(self) -> None:
-        """Pursuer offsets and distances from the evader, and its signed boundary distance, once per step."""
-        self._offsets = self._pursuer_pos - self._evader_pos
-        self._pursuer_dist = np.sqrt(np.einsum("ij,ij->i", self._offsets, self._offsets))
-        self._boundary_distance, self._nearest_boundary = self.boundary.nearest(self._evader_pos)
+    def _size_pursuer_arrays(self, m: int) -> None:
+        """The step's per-pursuer working arrays, reused by every episode with ``m`` pursuers."""
+        self._chasing, self._commanded = np.zeros(m, dtype=bool), np.zeros((m, 2))
+        self._pursuer_dist, self._sensed_out = np.zeros(m), np.zeros(m, dtype=np.intp)
 
+    # -- sensing -------------------------------------------------------------------------------
     def _observe(self) -> np.ndarray:
         """Eq. (state) at the current step; also records what the evader senses (for reward, planner)."""
-        e = self._evader_pos
-        directions = None if self.ray_frame == "world" else ray_directions(self.n_rays, self.evader_heading)
-        self._ray_dirs = self.boundary.directions if directions is None else directions
-        self._lidar, self.rays_cast = lidar_ranges(self.world.space, e, self._ray_dirs, self.evader_sensing_radius,
-                                                   self._offsets, self._pursuer_dist, self.pursuer_radius)
-        self._boundary_ranges = self.boundary.ranges(e, directions)
-        self._sensed_idx = np.flatnonzero(self._pursuer_dist <= self.evader_sensing_radius)
+        e, b = self._evader_pos, self.boundary
+        if self.ray_frame == "heading":
+            self._ray_dirs = ray_directions(self.n_rays, self.evader_heading)
+        d_b, nx, ny, n_sensed, n_cast, self._nearest_pursuer, finite = _sense(
+            self._pursuer_pos, self._pursuer_vel, e, self._ray_dirs, b.a, b.e, b.inv_ee, self.evader_sensing_radius,
+            self.pursuer_radius, self._pursuer_dist, self._boundary_ranges, self._sensed_out, self._cast_out)
+        if not finite:  # pymunk propagates a NaN silently: stop at the first one
+            raise RuntimeError("the physics produced a non-finite body state; the episode cannot continue")
+        self._boundary_distance, self._nearest_boundary = d_b, np.array((nx, ny))
+        self._sensed_idx = self._sensed_out[:n_sensed].copy()
+        self._lidar = cast_rays(self.world, e, self._ray_dirs, self.evader_sensing_radius, self._cast_out[:n_cast])
+        self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
-                              self._boundary_distance, self._nearest_boundary)
-        self._d_l = lidar_levels(self._lidar, self.evader_sensing_radius, self.k_s)
-        self._d_b = boundary_levels(self._boundary_ranges, self.max_boundary_distance, self.k_s)
-        s = state(self._d_l, self._d_b, time_factor(self.t, self.t_max), self.lidar_weight, self.boundary_weight)
-        return s.astype(np.float32)
+                              d_b, self._nearest_boundary)
+        obs = np.empty(self.n_rays, dtype=np.float32)
+        observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius, self.max_boundary_distance,
+                    self.k_s, float(self.t), float(self.t_max), self.lidar_weight, self.boundary_weight, obs,
+                    self._d_l, self._d_b)
+        return obs
 
     # -- read-only views of the current step, for rendering, figures and tests -------------------
     @property
@@ -311,9 +323,9 @@ class ConfinementEscapeEnv(gym.Env):
             "captured": bool(captured),
             "timed_out": bool(timed_out),
             "step": self.t,
-            "nearest_pursuer_distance": float(self._pursuer_dist.min(initial=np.inf)),
-            "n_detected": int(len(self._sensed_idx)),
-            "n_chasing": int(np.count_nonzero(self._chasing)),
+            "nearest_pursuer_distance": self._nearest_pursuer,
+            "n_detected": len(self._sensed_idx),
+            "n_chasing": self._n_chasing,
         }
 
     # -- rendering -----------------------------------------------------------------------------
@@ -370,3 +382,53 @@ def _read_only(array: np.ndarray) -> np.ndarray:
     view = array.view()
     view.flags.writeable = False
     return view
+
+
+@njit(cache=True)
+def _commands(action, evader_max_speed, positions, velocities, patrol_speeds, sensing_radii, chase_speed, evader,
+              commanded, chasing):
+    """The step's commanded velocities in one compiled call: the evader's (Eqs. 3-4), returned as (vx, vy), and the
+    pursuers' (Eqs. 1-2), written into ``commanded`` and ``chasing``; also the number chasing."""
+    c, ch = pursuer_velocities(positions, velocities, patrol_speeds, sensing_radii, chase_speed, evader)
+    commanded[:] = c
+    chasing[:] = ch
+    v = evader_velocity(action, evader_max_speed)
+    return v[0], v[1], int(ch.sum())
+
+
+@njit(cache=True)
+def _sense(pursuers, velocities, evader, directions, edge_starts, edge_vectors, inv_edge_sq, max_range,
+           pursuer_radius, distances, ranges, sensed, cast):
+    """What the evader senses, in one compiled call, written into the given arrays: pursuer ``distances``,
+    boundary ``ranges`` along the rays, the indices of the pursuers within R_e (``sensed``) and of the LIDAR rays to
+    cast (``cast``). Returns (signed d_b, nearest boundary x, y, number sensed, number of rays to cast, nearest
+    pursuer distance, whether every body state is finite)."""
+    m = pursuers.shape[0]
+    finite = math.isfinite(evader[0]) and math.isfinite(evader[1])
+    offsets = np.empty((m, 2))
+    nearest, n_sensed = np.inf, 0
+    for i in range(m):
+        finite = finite and math.isfinite(pursuers[i, 0] + pursuers[i, 1] + velocities[i, 0] + velocities[i, 1])
+        offsets[i, 0], offsets[i, 1] = pursuers[i, 0] - evader[0], pursuers[i, 1] - evader[1]
+        distances[i] = math.sqrt(offsets[i, 0] ** 2 + offsets[i, 1] ** 2)
+        nearest = min(nearest, distances[i])
+        if distances[i] <= max_range:
+            sensed[n_sensed] = i
+            n_sensed += 1
+    dist, nx, ny, inside = nearest_point(evader[0], evader[1], edge_starts, edge_vectors, inv_edge_sq)
+    ray_ranges(evader[0], evader[1], directions, edge_starts, edge_vectors, ranges)
+    rays = candidate_rays(directions, offsets, distances, max_range, pursuer_radius)
+    cast[:rays.shape[0]] = rays
+    return dist if inside else -dist, nx, ny, n_sensed, rays.shape[0], nearest, finite
+
+
+@njit(cache=True)
+def _step_outcome(t_next, t_max, p_before, p_after, e_before, e_after, sensed_idx, sensed_velocities, d_b_before,
+                  d_b_after, evader_max_speed, max_range, dt, capture_radius, edge_starts, edge_vectors, inv_edge_sq):
+    """(regret, escaped, captured) of the step, in one compiled call: Eq. (reward) over the pursuers sensed when
+    the action was chosen; capture over all pursuers during the step; escape on the step's path."""
+    r = regret(t_next, t_max, e_before, e_after, p_before[sensed_idx], p_after[sensed_idx], sensed_velocities,
+               d_b_before, d_b_after, evader_max_speed, max_range, dt)
+    escaped, captured = outcome(min_distance_during_step(p_before, p_after, e_before, e_after), capture_radius,
+                                d_b_after >= 0, e_before, e_after, edge_starts, edge_vectors, inv_edge_sq)
+    return r, escaped, captured

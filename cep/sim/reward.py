@@ -1,7 +1,8 @@
 """The paper's state and reward (Eqs. timefactor, state, reward) and the one-step reward estimator.
 
-Each equation is computed here and only here. The environment's reward and SR2L's one-step
-estimate both call :func:`transition_reward`, so the estimator cannot drift from the env.
+Each equation is computed here and only here. The environment's step and SR2L's one-step
+estimate both call :func:`regret`, :func:`outcome` and :func:`reward_value`, so the estimator
+cannot drift from the env.
 
 Conventions (SPEC section 2, and the choices the paper leaves open):
 
@@ -22,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from cep.sim.pursuers import min_distance_during_step
-from cep.sim.sensors import Boundary, nearest_point, path_leaves
+from cep.sim.geometry import Boundary, nearest_point, path_leaves
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import evader_velocity
 
@@ -93,18 +94,21 @@ def regret(t_next: float, t_max: float, evader: np.ndarray, evader_next: np.ndar
     return time_factor(t_next, t_max) * ((1.0 - w_sum) / (1 + m) * r_b + r_d)
 
 
-def transition_reward(sensed: Sensed, evader_next: np.ndarray, pursuers_next: np.ndarray,
-                      boundary_distance_next: float, params: RewardParams,
-                      escaped: bool = False, captured: bool = False) -> float:
-    """The env's reward for the move from ``sensed`` (step t) to the positions at step t + 1.
+@njit(cache=True)
+def outcome(closest: float, capture_radius: float, inside_next: bool, evader: np.ndarray, evader_next: np.ndarray,
+            edge_starts: np.ndarray, edge_vectors: np.ndarray, inv_edge_sq: np.ndarray) -> tuple[bool, bool]:
+    """(escaped, captured) of a step (SPEC 1): caught when a pursuer came within ``capture_radius`` during it;
+    escaped when any point of its path is outside; capture wins a tie."""
+    captured = closest < capture_radius
+    escaped = not captured and (not inside_next or path_leaves(evader[0], evader[1], evader_next[0], evader_next[1],
+                                                               edge_starts, edge_vectors, inv_edge_sq))
+    return escaped, captured
 
-    ``pursuers_next`` are the new positions of the pursuers in ``sensed``, in the same order.
-    ``sign * regret`` (Eq. reward), plus the optional terminal terms.
-    """
-    r = regret(float(sensed.t + 1), float(params.t_max), sensed.evader_position, evader_next,
-               sensed.pursuer_positions, pursuers_next, sensed.pursuer_velocities, sensed.boundary_distance,
-               float(boundary_distance_next), params.evader_max_speed, params.evader_sensing_radius, params.dt)
-    return params.sign * r + (params.escape_bonus if escaped else 0.0) - (params.capture_penalty if captured else 0.0)
+
+def reward_value(regret_value: float, escaped: bool, captured: bool, params: RewardParams) -> float:
+    """The reward of a step: ``sign * regret`` (Eq. reward), plus the optional terminal terms."""
+    return (params.sign * regret_value + (params.escape_bonus if escaped else 0.0)
+            - (params.capture_penalty if captured else 0.0))
 
 
 def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, params: RewardParams) -> float:
@@ -118,22 +122,30 @@ def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, param
         sensed.pursuer_velocities, sensed.boundary_distance, np.asarray(action, dtype=np.float64),
         params.evader_max_speed, params.evader_sensing_radius, params.dt, params.capture_radius,
         boundary.a, boundary.e, boundary.inv_ee)
-    return params.sign * r + (params.escape_bonus if escaped else 0.0) - (params.capture_penalty if captured else 0.0)
+    return reward_value(r, escaped, captured, params)
 
 
 @njit(cache=True)
 def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, boundary_distance, action,
                       evader_max_speed, max_range, dt, capture_radius, edge_starts, edge_vectors, inv_edge_sq):
     """One compiled call for the estimator (it runs twice per SR2L training step): the predicted
-    positions, then the same :func:`regret` the env uses; also whether the move escapes or is caught."""
+    positions, then the same :func:`regret` and :func:`outcome` the env uses."""
     evader_next = evader + evader_velocity(action, evader_max_speed) * dt
     pursuers_next = pursuers + pursuer_velocities * dt
     dist, _, _, inside = nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
-    d_b_next = dist if inside else -dist
-    captured = pursuers.shape[0] > 0 and min_distance_during_step(
-        pursuers, pursuers_next, evader, evader_next) < capture_radius
     r = regret(t_next, t_max, evader, evader_next, pursuers, pursuers_next, pursuer_velocities, boundary_distance,
-               d_b_next, evader_max_speed, max_range, dt)
-    escaped = not captured and (not inside or path_leaves(evader[0], evader[1], evader_next[0], evader_next[1],
-                                                          edge_starts, edge_vectors, inv_edge_sq))
-    return r, escaped, captured  # capture wins a tie, as in the env
+               dist if inside else -dist, evader_max_speed, max_range, dt)
+    escaped, captured = outcome(min_distance_during_step(pursuers, pursuers_next, evader, evader_next),
+                                capture_radius, inside, evader, evader_next, edge_starts, edge_vectors, inv_edge_sq)
+    return r, escaped, captured
+
+
+@njit(cache=True)
+def observation(lidar: np.ndarray, boundary_ranges: np.ndarray, max_range: float, max_boundary_distance: float,
+                k_s: float, t: float, t_max: float, w_l: float, w_b: float, obs: np.ndarray, d_l: np.ndarray,
+                d_b: np.ndarray) -> None:
+    """One step's observation in one compiled call, written into ``obs`` (float32), ``d_l`` and ``d_b``:
+    Eq. (state) on the LIDAR and boundary levels with Eq. (timefactor)."""
+    d_l[:] = lidar_levels(lidar, max_range, k_s)
+    d_b[:] = boundary_levels(boundary_ranges, max_boundary_distance, k_s)
+    obs[:] = state(d_l, d_b, time_factor(t, t_max), w_l, w_b)

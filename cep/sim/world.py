@@ -22,6 +22,10 @@ import numpy as np
 import pymunk
 import pymunk.batch as pbatch
 from numba import njit
+# pymunk's C API under its Python wrappers, for the two calls an env step makes most (the space step and the
+# LIDAR's segment query): the wrappers cost more than the C work here (~2 and ~4 us a call)
+from pymunk._chipmunk import ffi as _ffi
+from pymunk._chipmunk import lib as _cp
 
 BOUNDARY_CATEGORY = 0b001
 PURSUER_CATEGORY = 0b010
@@ -80,6 +84,8 @@ class World:
         self.evader_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         space.add(self.evader_body)
         self.space = space
+        self._cp_space = space._space
+        self._query_info = _ffi.new("cpSegmentQueryInfo *")
 
         # Reads go through a buffer pymunk grows itself; writes through buffers that wrap our own arrays
         # (set once, edited in place). Sharing one buffer would let pymunk realloc memory that numpy owns.
@@ -130,22 +136,29 @@ class World:
         pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(pursuer positions (m, 2), pursuer velocities (m, 2), evader position (2,)), fresh arrays."""
+        """(pursuer positions (m, 2), pursuer velocities (m, 2), evader position (2,)), fresh arrays.
+
+        pymunk carries a NaN on silently: the env checks them (:func:`cep.sim.env._sense`).
+        """
         self._read_buffer.clear()
         pbatch.get_space_bodies(self.space, _PLACE, self._read_buffer)
         rec = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 4).copy()
-        if not np.isfinite(rec).all():  # pymunk propagates a NaN silently: stop at the first one
-            raise RuntimeError("the physics produced a non-finite body state; the episode cannot continue")
         p = rec[self._rows]
         return p[:, 0:2], p[:, 2:4], rec[self._evader_row, 0:2]
 
     def step(self, pursuer_velocities: np.ndarray, evader_velocity: np.ndarray) -> None:
         """Set every body's velocity, then advance the space by ``dt`` (in ``substeps`` equal steps)."""
         self._velocities[self._rows] = pursuer_velocities
-        self._velocities[self._evader_row] = evader_velocity
+        self._velocities[self._evader_row] = evader_velocity  # an array or an (x, y) pair
         pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._write_buffer)
-        for _ in range(self.substeps):
-            self.space.step(self._sub_dt)
+        for _ in range(self.substeps):  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do here
+            _cp.cpSpaceStep(self._cp_space, self._sub_dt)
+
+    def first_pursuer_hit(self, start: tuple[float, float], end: tuple[float, float]) -> float:
+        """pymunk's segment query from ``start`` to ``end`` against pursuer shapes only: the fraction of the
+        segment before the first hit, 1.0 when nothing is hit (pymunk 7 queries would include sensors too)."""
+        hit = _cp.cpSpaceSegmentQueryFirst(self._cp_space, start, end, 0.0, PURSUER_QUERY_FILTER, self._query_info)
+        return self._query_info.alpha if hit != _ffi.NULL else 1.0
 
 
 @njit(cache=True)

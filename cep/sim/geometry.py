@@ -1,0 +1,143 @@
+"""Boundary geometry of a polygon given as its ``(E, 2, 2)`` edge array: ray ranges, nearest point, inside,
+whether a path leaves it, and clearance tests for sampling. numpy and numba only (no pymunk), exact for any
+simple polygon, convex or not. The loops are compiled: a step calls these several times, and numpy's
+per-call overhead on arrays this small cost more than the arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+def ray_directions(n_rays: int, offset: float = 0.0) -> np.ndarray:
+    """Unit vectors ``(n_rays, 2)``: ray k at angle ``offset + 2*pi*k/n_rays``, counter-clockwise from +x."""
+    angles = offset + 2 * np.pi * np.arange(n_rays) / n_rays
+    return np.column_stack([np.cos(angles), np.sin(angles)])
+
+
+class Boundary:
+    """The arena's boundary as edge arrays: ray ranges, nearest point, inside test (any simple polygon).
+
+    ``edges`` is the arena's ``(E, 2, 2)`` array; ``directions`` the default ``(N, 2)`` unit rays.
+    """
+
+    def __init__(self, edges: np.ndarray, directions: np.ndarray | None = None):
+        self.edges = np.asarray(edges, dtype=np.float64)
+        self.a = np.ascontiguousarray(self.edges[:, 0, :])
+        self.e = np.ascontiguousarray(self.edges[:, 1, :] - self.edges[:, 0, :])
+        self.inv_ee = 1.0 / np.einsum("ij,ij->i", self.e, self.e)
+        self.directions = None if directions is None else np.ascontiguousarray(directions, dtype=np.float64)
+
+    def ranges(self, origin: np.ndarray, directions: np.ndarray | None = None) -> np.ndarray:
+        """b_i: distance from ``origin`` along each ray to the first boundary crossing.
+
+        A ray that meets no edge (possible only from outside the arena) reads 0.
+        """
+        dirs = self.directions if directions is None else np.ascontiguousarray(directions, dtype=np.float64)
+        out = np.empty(len(dirs))
+        ray_ranges(float(origin[0]), float(origin[1]), dirs, self.a, self.e, out)
+        return out
+
+    def nearest(self, point: np.ndarray) -> tuple[float, np.ndarray]:
+        """(signed distance d_b, nearest boundary point): d_b > 0 inside the arena, < 0 outside.
+
+        The sign makes ``d_b^t - d_b^{t+1}`` the evader's progress towards, and across, the boundary.
+        """
+        dist, cx, cy, inside = nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)
+        return (dist if inside else -dist), np.array((cx, cy))
+
+    def contains(self, point: np.ndarray) -> bool:
+        """Even-odd crossing test: is ``point`` inside the polygon?"""
+        return bool(nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)[3])
+
+    def path_leaves(self, start: np.ndarray, end: np.ndarray) -> bool:
+        """Does any point of the segment ``start -> end`` lie outside the polygon (SPEC 1's escape)?"""
+        return bool(path_leaves(float(start[0]), float(start[1]), float(end[0]), float(end[1]), self.a, self.e,
+                                self.inv_ee))
+
+
+@njit(cache=True)
+def ray_ranges(ox, oy, dirs, a, e, out):
+    """out[k]: distance from (ox, oy) along unit ray dirs[k] to the first edge crossing; 0 when none."""
+    # origin + t*d = a_j + u*e_j  =>  t = cross(w, e) / cross(d, e),  u = cross(w, d) / cross(d, e),  w = a_j - origin
+    for k in range(dirs.shape[0]):
+        dx, dy = dirs[k, 0], dirs[k, 1]
+        best = np.inf
+        for j in range(a.shape[0]):
+            denom = dx * e[j, 1] - dy * e[j, 0]
+            if denom == 0.0:
+                continue
+            wx, wy = a[j, 0] - ox, a[j, 1] - oy
+            t = (wx * e[j, 1] - wy * e[j, 0]) / denom
+            if t < 0.0 or t >= best:
+                continue
+            u = (wx * dy - wy * dx) / denom
+            if 0.0 <= u <= 1.0:
+                best = t
+        out[k] = best if best < np.inf else 0.0
+
+
+@njit(cache=True)
+def nearest_point(px, py, a, e, inv_ee):
+    """(distance, nearest x, nearest y, inside) of point (px, py) to the edges (starts a, vectors e, 1/|e|^2)."""
+    best, bx, by, crossings = np.inf, 0.0, 0.0, 0
+    for j in range(a.shape[0]):
+        ax, ay, ex, ey = a[j, 0], a[j, 1], e[j, 0], e[j, 1]
+        s = min(max(((px - ax) * ex + (py - ay) * ey) * inv_ee[j], 0.0), 1.0)
+        cx, cy = ax + s * ex, ay + s * ey
+        d2 = (px - cx) ** 2 + (py - cy) ** 2
+        if d2 < best:
+            best, bx, by = d2, cx, cy
+        if (ay > py) != (ay + ey > py) and px < ax + (py - ay) * ex / ey:  # even-odd: edge crosses the +x ray
+            crossings += 1
+    return math.sqrt(best), bx, by, crossings % 2 == 1
+
+
+@njit(cache=True)
+def path_leaves(px, py, qx, qy, a, e, inv_ee):
+    """Does the segment p -> q leave the polygon (edges: starts ``a``, vectors ``e``)? p is taken inside.
+
+    The segment is cut where it crosses an edge; it leaves if its end, or the middle of any piece
+    between two crossings, is outside (even-odd). Exact for any simple polygon, however thin the
+    outside strip it crosses; a path that only runs along an edge or touches a vertex stays inside.
+    """
+    dx, dy = qx - px, qy - py
+    cuts = np.empty(a.shape[0] + 2)
+    n = 0
+    cuts[n] = 0.0
+    n += 1
+    for j in range(a.shape[0]):
+        denom = dx * e[j, 1] - dy * e[j, 0]
+        if denom == 0.0:
+            continue
+        wx, wy = a[j, 0] - px, a[j, 1] - py
+        s = (wx * e[j, 1] - wy * e[j, 0]) / denom
+        u = (wx * dy - wy * dx) / denom
+        if 0.0 < s < 1.0 and 0.0 <= u <= 1.0:
+            cuts[n] = s
+            n += 1
+    cuts[n] = 1.0
+    n += 1
+    if not nearest_point(qx, qy, a, e, inv_ee)[3]:
+        return True
+    if n == 2:  # no crossing: the whole path is on the inside
+        return False
+    cuts = np.sort(cuts[:n])
+    for k in range(n - 1):
+        mid = 0.5 * (cuts[k] + cuts[k + 1])
+        if not nearest_point(px + mid * dx, py + mid * dy, a, e, inv_ee)[3]:
+            return True
+    return False
+
+
+@njit(cache=True)
+def clear_of_boundary(points, a, e, inv_ee, clearance):
+    """(n,) bool: the points inside the polygon and at least ``clearance`` from its boundary."""
+    out = np.empty(points.shape[0], dtype=np.bool_)
+    for i in range(points.shape[0]):
+        dist, _, _, inside = nearest_point(points[i, 0], points[i, 1], a, e, inv_ee)
+        out[i] = inside and dist >= clearance
+    return out

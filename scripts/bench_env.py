@@ -1,12 +1,15 @@
-"""Benchmark the simulator: env steps per second and the one-step reward estimator's cost; prints JSON.
+"""Benchmark the simulator: env steps per second, where a step's time goes, resets, the estimator; prints JSON.
 
-    python scripts/bench_env.py            # the full grid (about a minute)
-    python scripts/bench_env.py --steps 2000 --pursuers 30 --rays 72
+    python scripts/bench_env.py            # the full grid (a few minutes)
+    python scripts/bench_env.py --steps 5000 --pursuers 30 --rays 72
 
-Random actions and the potential-field planner, for each pursuer count and LIDAR resolution, in
-one process, resets included (through ``gymnasium.make``, i.e. with its wrappers). The targets of
-issue 2 are >= 20,000 steps/s at rect200 / 30 pursuers / 72 rays and <= 1.5x cost from 10 to 50
-pursuers; this script reports, it does not judge.
+Everything is warm: the numba kernels compile on the first call of a fresh install (~2.5 s, then cached on
+disk), so each configuration first runs 1,000 untimed steps. Random actions and the potential-field planner,
+for each pursuer count and LIDAR resolution, in one process, resets included, through ``gymnasium.make``
+(its wrappers included) and on the bare env. Issue 9's targets: >= 20,000 steps/s at rect200 / 30 pursuers /
+72 rays with random actions, <= 1.5x cost from 10 to 50 pursuers with random actions and with the planner,
+a reset <= 200 us. posggym's pymunk pursuit-evasion env is timed beside it where posggym is installed.
+This script reports, it does not judge; the machine is shared, so compare ratios taken in one run.
 """
 
 from __future__ import annotations
@@ -15,12 +18,14 @@ import argparse
 import json
 import platform
 import time
+from collections import defaultdict
 
 import gymnasium as gym
 import numpy as np
 
 import cep
 from cep.agents.planner import PotentialField
+from cep.sim import env as env_module
 from cep.sim.reward import predict_reward
 
 
@@ -42,6 +47,64 @@ def steps_per_second(env: gym.Env, policy: str, steps: int, seed: int) -> dict:
     elapsed = time.perf_counter() - start
     return {"steps_per_s": round(steps / elapsed, 1), "us_per_step": round(1e6 * elapsed / steps, 2),
             "episodes": episodes, "rays_cast_per_step": round(rays / steps, 2)}
+
+
+def breakdown(n_pursuers: int, steps: int, seed: int) -> dict:
+    """Microseconds per step spent in each part of the bare env's step, random actions (timers add ~0.1 us a part)."""
+    totals: dict[str, float] = defaultdict(float)
+
+    def timed(name, fn):
+        def wrapper(*args, **kwargs):
+            t0 = time.perf_counter()
+            out = fn(*args, **kwargs)
+            totals[name] += time.perf_counter() - t0
+            return out
+        return wrapper
+
+    env = env_module.ConfinementEscapeEnv(n_pursuers=n_pursuers)
+    world_cls = env.world.__class__
+    patches = {(env_module, "_commands"): "compiled: commands (Eqs. 1-4)",
+               (env_module, "_sense"): "compiled: sense (distances, d_b, boundary rays, culling)",
+               (env_module, "_step_outcome"): "compiled: outcome (capture, escape, Eq. reward)",
+               (env_module, "observation"): "compiled: observation (Eq. state)",
+               (env_module, "cast_rays"): "pymunk: LIDAR segment queries",
+               (world_cls, "step"): "pymunk: batch set + space steps",
+               (world_cls, "state"): "pymunk: batch get"}
+    originals = {key: getattr(*key) for key in patches}
+    try:
+        for (owner, name), label in patches.items():
+            setattr(owner, name, timed(label, originals[(owner, name)]))
+        rng = np.random.default_rng(seed)
+        env.reset(seed=seed)
+        for _ in range(500):  # warm the wrappers too
+            if env.step(rng.uniform(-1, 1, 2))[2] or env.t >= env.t_max:
+                env.reset()
+        totals.clear()
+        start = time.perf_counter()
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(rng.uniform(-1, 1, 2))
+            if terminated or truncated:
+                env.reset()
+        elapsed = time.perf_counter() - start
+    finally:
+        for key, fn in originals.items():
+            setattr(*key, fn)
+    parts = {k: round(1e6 * v / steps, 2) for k, v in totals.items()}
+    parts["python glue, resets and the rest"] = round(1e6 * elapsed / steps - sum(parts.values()), 2)
+    return {"pursuers": n_pursuers, "us_per_step": round(1e6 * elapsed / steps, 2), "parts_us": parts}
+
+
+def reset_cost(n_pursuers: int, resets: int) -> dict:
+    env = env_module.ConfinementEscapeEnv(n_pursuers=n_pursuers)
+    for s in range(100):
+        env.reset(seed=s)
+    out = {}
+    for label, seeds in (("with_seed", range(resets)), ("without_seed", [None] * resets)):
+        start = time.perf_counter()
+        for s in seeds:
+            env.reset(seed=s)
+        out[f"us_{label}"] = round(1e6 * (time.perf_counter() - start) / resets, 1)
+    return {"pursuers": n_pursuers, **out}
 
 
 def estimator_cost(calls: int, seed: int) -> dict:
@@ -66,6 +129,24 @@ def estimator_cost(calls: int, seed: int) -> dict:
             "mean_sensed_pursuers": round(float(np.mean([len(s.pursuer_positions) for s in situations])), 2)}
 
 
+def posggym_figure(steps: int, seed: int) -> dict:
+    """posggym's pymunk pursuit-evasion env with random actions, where posggym is installed."""
+    try:
+        import posggym
+    except ImportError:
+        return {"installed": False}
+    env = posggym.make("PursuitEvasionContinuous-v0")
+    env.reset(seed=seed)
+    for _ in range(200):
+        env.step({i: env.action_spaces[i].sample() for i in env.agents})
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, done, _ = env.step({i: env.action_spaces[i].sample() for i in env.agents})
+        if done or all(terminated.values()) or all(truncated.values()):
+            env.reset()
+    return {"installed": True, "steps_per_s": round(steps / (time.perf_counter() - start), 1)}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20000, help="env steps per measurement")
@@ -75,27 +156,39 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
 
+    compile_start = time.perf_counter()
+    warm = gym.make(cep.ENV_ID)
+    warm.reset(seed=0)
+    warm.step(warm.action_space.sample())  # the first call compiles or loads every kernel
+    first_step_s = round(time.perf_counter() - compile_start, 2)
     results = []
     for n_rays in args.rays:
         for m in args.pursuers:
-            env = gym.make(cep.ENV_ID, arena=args.arena, n_pursuers=m, n_rays=n_rays)
-            steps_per_second(env, "random", min(args.steps, 500), args.seed)  # warm-up (numba compile, caches)
-            for policy in ("random", "planner"):
-                row = {"arena": args.arena, "pursuers": m, "n_rays": n_rays, "policy": policy}
-                row.update(steps_per_second(env, policy, args.steps, args.seed))
-                results.append(row)
-    by_key = {(r["pursuers"], r["n_rays"], r["policy"]): r["us_per_step"] for r in results}
+            for wrapped in (True, False):
+                env = gym.make(cep.ENV_ID, arena=args.arena, n_pursuers=m, n_rays=n_rays) if wrapped else \
+                    env_module.ConfinementEscapeEnv(arena=args.arena, n_pursuers=m, n_rays=n_rays)
+                steps_per_second(env, "random", 1000, args.seed)  # warm-up
+                for policy in ("random", "planner"):
+                    row = {"arena": args.arena, "pursuers": m, "n_rays": n_rays, "policy": policy,
+                           "through": "gymnasium.make" if wrapped else "bare env"}
+                    row.update(steps_per_second(env, policy, args.steps, args.seed))
+                    results.append(row)
+    by_key = {(r["pursuers"], r["n_rays"], r["policy"], r["through"]): r["us_per_step"] for r in results}
     scaling = {}
     if 10 in args.pursuers and 50 in args.pursuers:
         for n_rays in args.rays:
             for policy in ("random", "planner"):
                 scaling[f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"] = round(
-                    by_key[(50, n_rays, policy)] / by_key[(10, n_rays, policy)], 3)
+                    by_key[(50, n_rays, policy, "gymnasium.make")] / by_key[(10, n_rays, policy, "gymnasium.make")], 3)
     report = {
         "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
+        "first_step_s (compile or load the kernels)": first_step_s,
         "env": results,
         "scaling": scaling,
+        "breakdown": [breakdown(m, min(args.steps, 10000), args.seed) for m in args.pursuers],
+        "reset": [reset_cost(m, 2000) for m in args.pursuers],
         "estimator": estimator_cost(20000, args.seed),
+        "posggym_pursuit_evasion": posggym_figure(min(args.steps, 5000), args.seed),
     }
     print(json.dumps(report, indent=2))
 

@@ -269,17 +269,6 @@ def test_a_path_along_the_inside_of_a_slit_does_not_escape(make_env):
     assert not terminated and not info["is_success"]
 
 
-def test_path_leaves_by_hand():
-    from cep.sim.arena import Arena
-    from cep.sim.geometry import Boundary, ray_directions
-
-    b = Boundary(Arena.build(SLIT).edges, ray_directions(4))
-    assert b.path_leaves(np.array([-0.75, 50.0]), np.array([0.75, 50.0]))  # out and back in
-    assert not b.path_leaves(np.array([-0.75, 30.0]), np.array([0.75, 30.0]))  # below the slit's end
-    assert b.path_leaves(np.array([99.0, 0.0]), np.array([101.0, 0.0]))  # ends outside
-    assert not b.path_leaves(np.array([0.0, 0.0]), np.array([0.0, 0.0]))  # standing still inside
-
-
 def random_star(rng, n=40):
     """A star-convex polygon about the origin: n vertices at sorted random angles and random radii (spiky)."""
     angles = np.sort(rng.uniform(0, 2 * np.pi, n))

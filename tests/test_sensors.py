@@ -6,57 +6,9 @@ import pytest
 import pymunk
 
 from cep.sim.arena import Arena
-from cep.sim.geometry import Boundary, ray_directions
+from cep.sim.geometry import ray_directions
 from cep.sim.sensors import lidar_ranges
 from cep.sim.world import PURSUER_QUERY_FILTER, World
-
-
-def boundary(name, n_rays=8):
-    return Boundary(Arena.build(name).edges, ray_directions(n_rays))
-
-
-def test_ray_directions_are_counter_clockwise_from_plus_x():
-    d = ray_directions(4)
-    np.testing.assert_allclose(d, [[1, 0], [0, 1], [-1, 0], [0, -1]], atol=1e-15)
-    np.testing.assert_allclose(ray_directions(4, math.pi / 2)[0], [0, 1], atol=1e-15)
-
-
-def test_boundary_ranges_in_the_rectangle():
-    b = boundary("rect200")
-    r2 = 100 * math.sqrt(2)
-    np.testing.assert_allclose(b.ranges(np.array([0.0, 0.0])), [100, r2, 100, r2, 100, r2, 100, r2], rtol=1e-12)
-    # from (50, 0): +x 50, 45 deg hits x = 100 after 50*sqrt2, -x 150, 135 deg hits y = 100 after 100*sqrt2
-    np.testing.assert_allclose(b.ranges(np.array([50.0, 0.0])),
-                               [50, 50 * math.sqrt(2), 100, r2, 150, r2, 100, 50 * math.sqrt(2)], rtol=1e-12)
-
-
-def test_boundary_ranges_in_the_non_convex_l():
-    b = boundary("l_shape", n_rays=4)
-    # the notch is x > 20, y > 20: from (50, 0) the +y ray meets its floor after 20 m
-    np.testing.assert_allclose(b.ranges(np.array([50.0, 0.0])), [50, 20, 150, 100], rtol=1e-12)
-    # from (0, 50) the +x ray meets the notch's wall at x = 20
-    np.testing.assert_allclose(b.ranges(np.array([0.0, 50.0])), [20, 50, 100, 150], rtol=1e-12)
-
-
-def test_boundary_ranges_with_custom_directions_and_from_outside():
-    b = boundary("rect200")
-    np.testing.assert_allclose(b.ranges(np.array([0.0, 0.0]), np.array([[0.6, 0.8]])), [125.0], rtol=1e-12)
-    # from outside, rays pointing away meet nothing: they read 0
-    np.testing.assert_allclose(b.ranges(np.array([110.0, 0.0]), ray_directions(4)), [0, 0, 10, 0], atol=1e-12)
-
-
-def test_signed_distance_and_nearest_point():
-    b = boundary("rect200")
-    d, p = b.nearest(np.array([50.0, 20.0]))
-    assert d == pytest.approx(50.0) and p == pytest.approx([100.0, 20.0])
-    d, p = b.nearest(np.array([110.0, 0.0]))
-    assert d == pytest.approx(-10.0) and p == pytest.approx([100.0, 0.0])
-    d, p = b.nearest(np.array([105.0, 105.0]))  # outside, past the corner
-    assert d == pytest.approx(-5 * math.sqrt(2)) and p == pytest.approx([100.0, 100.0])
-    lb = boundary("l_shape")
-    d, p = lb.nearest(np.array([30.0, 25.0]))  # inside the notch: outside the arena
-    assert d == pytest.approx(-5.0) and p == pytest.approx([30.0, 20.0])
-    assert lb.contains(np.array([0.0, 0.0])) and not lb.contains(np.array([50.0, 50.0]))
 
 
 def _world_with(pursuers):

@@ -188,7 +188,7 @@ class Arena:
 
     def __post_init__(self):
         self._boundary = Boundary(self.edges)
-        self._start_box = tuple(float(b) for b in self.start.bounds)
+        self._start_box = np.array(self.start.bounds, dtype=np.float64)  # x0, y0, x1, y1
 
     @classmethod
     def build(cls, spec: Any, start_center: Sequence[float] = (0.0, 0.0), start_size: float = 20.0) -> "Arena":
@@ -212,17 +212,15 @@ class Arena:
     def sample_pursuer_positions(self, rng: np.random.Generator, n: int, clearance: float) -> np.ndarray:
         """``n`` points uniform in the arena minus the start region, at least ``clearance`` from the boundary."""
         box_lo, box_hi = self._region_box(clearance)
-        sx0, sy0, sx1, sy1 = self._start_box
         boundary = self._boundary
         out = np.empty((0, 2))
         while len(out) < n:  # rejection sampling, compiled; the acceptance rate is the area ratio
             batch = rng.uniform(box_lo, box_hi, size=(max(2 * (n - len(out)), 16), 2))
-            keep = clear_of_boundary(batch, boundary.a, boundary.e, boundary.inv_ee, clearance)
-            keep &= ~((batch[:, 0] >= sx0) & (batch[:, 0] <= sx1) & (batch[:, 1] >= sy0) & (batch[:, 1] <= sy1))
-            out = np.concatenate([out, batch[keep]])
+            keep = clear_of_boundary(batch, boundary.a, boundary.e, boundary.inv_ee, clearance, self._start_box)
+            out = batch[keep] if not len(out) else np.concatenate([out, batch[keep]])
         return out[:n]
 
-    def _region_box(self, clearance: float) -> tuple[tuple[float, float], tuple[float, float]]:
+    def _region_box(self, clearance: float) -> tuple[np.ndarray, np.ndarray]:
         """The bounding box of where pursuers may start; checked once per clearance that there is room."""
         found = self._regions.get(clearance)
         if found is None:
@@ -231,9 +229,8 @@ class Arena:
                 raise ValueError(
                     f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
             x0, y0, x1, y1 = region.bounds
-            self._regions[clearance] = found = ((x0, y0), (x1, y1))
+            self._regions[clearance] = found = (np.array((x0, y0)), np.array((x1, y1)))
         return found
 
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
-        x0, y0, x1, y1 = self._start_box
-        return rng.uniform((x0, y0), (x1, y1))
+        return rng.uniform(self._start_box[:2], self._start_box[2:])

@@ -134,10 +134,16 @@ def path_leaves(px, py, qx, qy, a, e, inv_ee):
 
 
 @njit(cache=True)
-def clear_of_boundary(points, a, e, inv_ee, clearance):
-    """(n,) bool: the points inside the polygon and at least ``clearance`` from its boundary."""
+def clear_of_boundary(points, a, e, inv_ee, clearance, excluded_box):
+    """(n,) bool: the points inside the polygon, at least ``clearance`` from its boundary, and outside the
+    closed box ``excluded_box`` = (x0, y0, x1, y1)."""
     out = np.empty(points.shape[0], dtype=np.bool_)
+    x0, y0, x1, y1 = excluded_box[0], excluded_box[1], excluded_box[2], excluded_box[3]
     for i in range(points.shape[0]):
-        dist, _, _, inside = nearest_point(points[i, 0], points[i, 1], a, e, inv_ee)
+        px, py = points[i, 0], points[i, 1]
+        if x0 <= px <= x1 and y0 <= py <= y1:
+            out[i] = False
+            continue
+        dist, _, _, inside = nearest_point(px, py, a, e, inv_ee)
         out[i] = inside and dist >= clearance
     return out

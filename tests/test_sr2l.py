@@ -195,3 +195,40 @@ def test_a_saved_model_keeps_its_scaffold_and_planner(tmp_path):
     loaded = SR2L.load(tmp_path / "m.zip")
     assert loaded.scaffold == Scaffold(beta=33.0, comparator="critic")
     assert loaded.planner == PotentialField(k_p=2.0, k_b=3.0)
+
+
+def test_reward_env_stores_the_executed_action_with_the_env_reward(fixed_actor):
+    # the planner takes over (actor flees west, planner heads east): stored is its action with the env's reward
+    action, reward, model = one_step(fixed_actor, Scaffold(beta=10, store_action="executed", reward="env"),
+                                     [-1.0, 0.0])
+    np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
+    assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of heading straight at the wall
+
+
+@pytest.mark.parametrize("reward", ["estimate", "env"])
+def test_where_the_actor_acts_reward_env_stores_the_envs_reward_not_the_estimate(reward, make_env, still_pursuer,
+                                                                               fixed_actor):
+    # a pursuer 8 m east heading north turns to chase during the step, which the estimator cannot foresee
+    options = {"evader": [0.0, 0.0], "pursuers": [still_pursuer(8.0, 0.0, np.pi / 2, 5.0, sensing_radius=10.0)]}
+    env = make_env(n_pursuers=0)
+    env.reset(seed=0, options=options)
+    inner = env.unwrapped
+    a = PotentialField().action(inner.sensed)  # the actor says what the planner says: D_f = 0, the actor acts
+    estimate = predict_reward(inner.sensed, a, inner.boundary, inner.reward_params)
+    _, env_reward, *_ = env.step(a)
+    assert abs(estimate - env_reward) > 1e-3
+    venv = empty_venv()
+    venv.set_options(options)
+    venv.seed(0)
+    scaffold = Scaffold(store_action="executed", reward=reward)
+    model = fixed_actor(a)("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
+                           gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(total_timesteps=1)
+    assert not model.pop_scaffold_stats()["takeover_rate"]
+    stored = float(model.replay_buffer.rewards[0, 0])
+    assert stored == pytest.approx(env_reward if reward == "env" else estimate, abs=1e-6)
+
+
+def test_reward_env_needs_the_executed_action():
+    with pytest.raises(ParameterError, match="reward='env'.*needs store_action=executed"):
+        Scaffold(reward="env").check()

@@ -143,3 +143,23 @@ def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch,
     assert [s[2] for s in seen] == [2, 3]  # the mid-run checkpoint, then the final one
     for pos, steps, _ in seen:
         assert pos == steps  # one env, no wrap-around: one buffer row per env step
+
+
+def test_a_long_horizon_run_trains_on_table_cells_with_the_horizon_penalty(tmp_path, smoke):
+    cfg = smoke("experiment=long_horizon", "train.episodes=4", "agent.sac.n_steps=3")
+    assert (cfg.agent.sac.gamma, cfg.agent.scaffold.reward, cfg.train.capture_penalty, cfg.train.cells) == \
+        (0.95, "env", "horizon", "table1")
+    metrics = train(cfg, tmp_path)
+    assert metrics["train"]["episodes"] == 4 and metrics["policy"] == "sr2l"
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    from cep.runs.train import build_model, make_vec_env
+
+    venv = make_vec_env(cfg, cfg.env_kwargs(), 0)
+    model = build_model(cfg, venv)
+    assert isinstance(model.replay_buffer, NStepReplayBuffer) and model.replay_buffer.n_steps == 3
+    pursuers = set()
+    for _ in range(12):  # the cell mixture changes the pursuer count between episodes
+        venv.reset()
+        pursuers.add(venv.envs[0].unwrapped.n_pursuers)
+    assert len(pursuers) > 1 and pursuers <= {10, 20, 30, 40, 50}

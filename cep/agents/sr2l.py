@@ -28,6 +28,7 @@ STORE_ACTIONS = ("actor", "executed", "both")
 PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
 FADES = ("hard", "linear")
+REWARDS = ("estimate", "env")
 
 
 @dataclass
@@ -46,6 +47,10 @@ class Scaffold:
     comparator: str = "estimator"  # estimator: one-step reward estimates | critic: min twin Q(s, a)
     fade_steps: Optional[int] = None  # null: scaffold for the whole run; N: gone after N env steps
     fade: str = "hard"  # hard: on until fade_steps | linear: consulted with probability 1 - t / fade_steps
+    # estimate: Algorithm 1's rewards (r_r, or the penalised r_r on a take-over), the one-step estimator's |
+    # env (beyond the paper, for a long horizon): true transitions, the executed action with the env's own reward,
+    # terminal step included; needs store_action=executed
+    reward: str = "estimate"
 
     def check(self) -> "Scaffold":
         """Raise :class:`cep.sim.checks.ParameterError` naming the first bad field; return self."""
@@ -59,6 +64,10 @@ class Scaffold:
             checks.integer("fade_steps", self.fade_steps, low=1)
         checks.require(self.planner_reward != "actual" or self.store_action == "executed", "planner_reward",
                        self.planner_reward, "'actual' is the reward of the executed planner action: it needs "
+                       "store_action=executed")
+        checks.choice("reward", self.reward, REWARDS)
+        checks.require(self.reward != "env" or self.store_action == "executed", "reward", self.reward,
+                       "'env' stores true transitions, the executed action with its reward: it needs "
                        "store_action=executed")
         return self
 
@@ -205,6 +214,8 @@ class SR2L(SAC):
         return self._choice.executed, buffer_action
 
     def _store_transition(self, replay_buffer, buffer_action, new_obs, reward, dones, infos):
+        if np.any(dones):  # a new episode may live in another env object (a cell mixture): look them up again
+            self._inner_cache = None
         c = self._choice
         if c is not None and self.scaffold.store_action == "both":
             # beyond the paper: the planner's action with its estimated reward r_p. Its next state is the one
@@ -212,7 +223,7 @@ class SR2L(SAC):
             # gamma = 0.001 the target hardly depends on it.
             self._store_extra_transition(replay_buffer, self.policy.scale_action(c.planner_action), new_obs,
                                          c.r_p.astype(np.float32), dones, infos)
-        if c is not None:
+        if c is not None and self.scaffold.reward == "estimate":
             reward = scaffold_reward(c.r_r, c.r_p, c.takeover, reward, self.scaffold.planner_reward).astype(
                 np.float32)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)

@@ -1,7 +1,7 @@
 """Tables of our results beside the paper's: Table 1, generalisation, ablations, convergence measures.
 
-The paper's numbers are copied into ``cep/reference/`` (from the project's shared reference); the
-Table 1 grid is the paper's table itself. Every table goes through :func:`markdown_table`.
+The paper's numbers are :func:`cep.runs.paper.paper_table1`; the Table 1 grid is the paper's table
+itself. Every table goes through :func:`markdown_table`.
 """
 
 from __future__ import annotations
@@ -11,10 +11,8 @@ import json
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from cep.runs.paper import Cell, paper_table1
 from cep.runs.stats import moving_average
-
-REFERENCE = Path(__file__).resolve().parents[1] / "reference"
-Cell = tuple[float, float, int]
 
 
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence]) -> list[str]:
@@ -22,14 +20,6 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence]) -> list[str]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join("-" if c is None else str(c) for c in row) + " |" for row in rows]
     return lines
-
-
-def paper_table1() -> dict[Cell, dict]:
-    """The paper's Table 1: (V', R', m) -> {"escape_pct", "escape_time"}, in the paper's order."""
-    with open(REFERENCE / "table1_paper.csv") as f:
-        rows = csv.DictReader(line for line in f if not line.startswith("#"))
-        return {(float(r["speed_ratio"]), float(r["sensing_ratio"]), int(r["pursuers"])):
-                {"escape_pct": float(r["escape_pct"]), "escape_time": float(r["escape_time"])} for r in rows}
 
 
 def table1_grid() -> tuple[list[tuple[float, float]], list[int]]:

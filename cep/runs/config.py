@@ -24,6 +24,7 @@ from cep.sim import checks
 from cep.sim.checks import ParameterError
 
 AGENTS = ("iac", "sr2l", "pfm")
+TRAIN_CELLS = ("default", "table1")
 CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
 
 
@@ -121,6 +122,7 @@ class SACConfig:
     gradient_steps: int = 1
     ent_coef: str = "auto"  # "auto", "auto_0.1" or a number as a string
     net_arch: List[int] = field(default_factory=lambda: [64, 64])
+    n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer); 1: one-step
 
     def check(self) -> None:
         checks.positive("learning_rate", self.learning_rate)
@@ -130,6 +132,7 @@ class SACConfig:
         checks.number("tau", self.tau, low=0.0, high=1.0, low_open=True)
         checks.integer("learning_starts", self.learning_starts, low=0)
         checks.require(all(n >= 1 for n in self.net_arch), "net_arch", self.net_arch, "layer sizes must be >= 1")
+        checks.integer("n_steps", self.n_steps, low=1)
         if not self.ent_coef.startswith("auto"):
             try:
                 checks.positive("ent_coef", float(self.ent_coef))
@@ -170,6 +173,9 @@ class AgentConfig:
             self.sac.check()
         with config_keys("agent.scaffold."):
             self.scaffold.check()
+        with config_keys():  # extra transitions from one state would break SB3's n-step sequences
+            checks.require(self.sac.n_steps == 1 or self.scaffold.store_action != "both", "agent.sac.n_steps",
+                           self.sac.n_steps, "must be 1 with agent.scaffold.store_action=both")
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
@@ -186,6 +192,10 @@ class TrainConfig:
     progress_bar: bool = True
     eval_every: int = 0  # episodes between evaluations of the actor alone during training (0: none); evals.csv
     eval_episodes: int = 50  # episodes of each such evaluation (the first seeds of the eval seed bank)
+    # the training env's reward on capture (cep.runs.shaping): "0" none | a number c (-c) | "horizon" (the
+    # discounted regret of standing still until the time-out, so a capture never beats a time-out)
+    capture_penalty: str = "0"
+    cells: str = "default"  # default: the run's own env | table1: a Table 1 cell (pursuers, V', R') per episode
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1)
@@ -193,6 +203,13 @@ class TrainConfig:
         checks.integer("train.eval_episodes", self.eval_episodes, low=1)
         checks.integer("train.checkpoint_every", self.checkpoint_every, low=0)
         checks.integer("train.n_envs", self.n_envs, low=1)
+        checks.choice("train.cells", self.cells, TRAIN_CELLS)
+        if self.capture_penalty != "horizon":
+            try:
+                checks.number("train.capture_penalty", float(self.capture_penalty), low=0.0)
+            except ValueError:
+                raise ParameterError("train.capture_penalty", self.capture_penalty,
+                                     "must be 'horizon' or a number >= 0") from None
 
 
 @dataclass

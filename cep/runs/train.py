@@ -33,6 +33,8 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
+from cep.runs.paper import paper_table1
+from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
 
 log = logging.getLogger("cep.train")
 
@@ -42,11 +44,19 @@ class Interrupted(Exception):
 
 
 def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
+    """The training envs: the run's env (or a Table 1 cell drawn per episode, ``train.cells``), its outcomes
+    logged by a Monitor on the env's own reward, and ``train.capture_penalty`` added after the Monitor."""
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
+    penalty = capture_penalty_function(cfg.train.capture_penalty, cfg.agent.sac.gamma, env_kwargs["t_max"],
+                                       env_kwargs["evader_max_speed"], env_kwargs["dt"])
+    cells = [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs() for v, r, m in paper_table1()]
+
     def factory():
-        return Monitor(gym.make(cep.ENV_ID, **env_kwargs), info_keywords=("is_success", "captured", "timed_out"))
+        base = CellMixture(cells) if cfg.train.cells == "table1" else gym.make(cep.ENV_ID, **env_kwargs)
+        env = Monitor(base, info_keywords=("is_success", "captured", "timed_out"))
+        return CapturePenalty(env, penalty) if penalty is not None else env
 
     venv = DummyVecEnv([factory] * cfg.train.n_envs)
     venv.seed(seed)

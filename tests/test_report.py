@@ -41,7 +41,9 @@ def test_table_from_fixture_sweeps(tmp_path):
     assert sum("not evaluated" in n for n in notes) == 23
     csv_path, md_path = write_table1(rows, tmp_path / "out")
     md = md_path.read_text()
-    assert "| 1, 1 |" in md and "80 / 77" in md and "95 / 100" in md and "90 / 199.2" in md
+    assert "| 1, 1 |" in md and "80 (78-82) / 77" in md and "95 (93-97) / 100" in md and "90 / 199.2" in md
+    assert "2 cells: 1 meet the paper's escape rate, 1 are at or above PFM, 2 have a mean escape time" in md
+    assert "## Where pfm falls short" not in md  # PFM is the reference, not a candidate
     assert csv_path.read_text().splitlines()[0].startswith("agent,speed_ratio,sensing_ratio,pursuers,escape_pct")
 
 
@@ -84,3 +86,12 @@ def test_ablation_rows_average_over_seeds():
     assert rows == [{"ablation": "baseline", "seeds": 2, "policy": "sr2l", "escape_pct": 85.0, "capture_pct": 15.0,
                      "escape_time": 80.0, "train_wall_s": 15.0}]
     assert ablation_table(rows, "T")[-1] == "| baseline | 2 | sr2l | 85.0 | 15.0 | 80.0 | 15.0 |"
+
+
+def test_the_papers_precision():
+    from cep.analysis.report import meets_paper
+
+    row = {"paper_sr2l_escape_pct": 100.0, "escape_pct": 99.5, "escape_pct_ci95": [98.8, 99.8]}
+    assert meets_paper(row)  # rounds to 100
+    assert not meets_paper({**row, "escape_pct": 99.4})
+    assert meets_paper({"paper_sr2l_escape_pct": 85.0, "escape_pct": 83.0, "escape_pct_ci95": [80.6, 85.2]})  # in CI

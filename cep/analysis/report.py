@@ -78,8 +78,15 @@ def _cell_name(key: Cell) -> str:
     return f"V'={key[0]:g}, R'={key[1]:g}, {key[2]} pursuers"
 
 
+def meets_paper(row: dict) -> bool:
+    """Ours at or above the paper's escape rate at the paper's precision: rounded to a whole percent, or the
+    paper's value inside our 95% interval."""
+    lo, hi = row["escape_pct_ci95"]
+    return round(row["escape_pct"]) >= row["paper_sr2l_escape_pct"] or lo <= row["paper_sr2l_escape_pct"] <= hi
+
+
 def shortfalls(rows: list[dict], agent: str = "sr2l", versus: str = "pfm") -> list[str]:
-    """Each cell where ``agent``'s escape rate is below the paper's, or below ``versus``'s, named."""
+    """Each cell where ``agent`` falls short of the paper (:func:`meets_paper`), or of ``versus``'s escape rate."""
     ours = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == agent}
     other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == versus}
     notes = []
@@ -88,13 +95,26 @@ def shortfalls(rows: list[dict], agent: str = "sr2l", versus: str = "pfm") -> li
             notes.append(f"{_cell_name(key)}: not evaluated")
             continue
         lo, hi = row["escape_pct_ci95"]
-        if row["escape_pct"] < row["paper_sr2l_escape_pct"]:
+        if not meets_paper(row):
             notes.append(f"{_cell_name(key)}: {agent} {row['escape_pct']}% (95% CI {lo}-{hi}) "
                          f"< paper {row['paper_sr2l_escape_pct']:g}%")
         o = other.get(key)
         if o and "escape_pct" in o and row["escape_pct"] < o["escape_pct"]:
             notes.append(f"{_cell_name(key)}: {agent} {row['escape_pct']}% < {versus} {o['escape_pct']}%")
     return notes
+
+
+def table1_counts(rows: list[dict], agent: str, versus: str = "pfm") -> dict:
+    """Of the cells evaluated for ``agent``: how many meet the paper, are at or above ``versus``, and have a mean
+    escape time at or below the paper's."""
+    ours = [r for r in rows if r["agent"] == agent and "escape_pct" in r]
+    other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == versus}
+    at_or_above = [r for r in ours if (r["speed_ratio"], r["sensing_ratio"], r["pursuers"]) in other
+                   and r["escape_pct"] >= other[(r["speed_ratio"], r["sensing_ratio"], r["pursuers"])]["escape_pct"]]
+    return {"cells": len(ours), "meets_paper": sum(meets_paper(r) for r in ours),
+            f"at_or_above_{versus}": len(at_or_above),
+            "time_at_or_below_paper": sum(r["escape_time"] is not None
+                                          and r["escape_time"] <= r["paper_sr2l_escape_time"] for r in ours)}
 
 
 TABLE1_FIELDS = ["agent", "speed_ratio", "sensing_ratio", "pursuers", "escape_pct", "escape_pct_ci95",
@@ -113,7 +133,9 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
         for row in rows:
             writer.writerow({**row, "escape_pct_ci95": "-".join(map(str, row.get("escape_pct_ci95", [])))})
     ratio_rows, pursuers = table1_grid()
-    lines = ["# Table 1: escape % and mean escape time (steps), ours / the paper's SR2L", ""]
+    lines = ["# Table 1: escape % (95% CI) and mean escape time (steps), ours / the paper's SR2L", "",
+             "Policies: `sr2l` SR2L deployed (actor + scaffold), `sr2l_actor` its actor alone, `pfm` the planner, "
+             "`iac` plain SAC.", ""]
     for agent in dict.fromkeys(r["agent"] for r in rows):
         by_cell = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == agent}
         body = []
@@ -121,17 +143,22 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
             cells = []
             for m in pursuers:
                 row = by_cell[(v, r, m)]
-                pct = "-" if "escape_pct" not in row else f"{row['escape_pct']:g}"
+                pct = "-" if "escape_pct" not in row else \
+                    f"{row['escape_pct']:g} ({row['escape_pct_ci95'][0]:g}-{row['escape_pct_ci95'][1]:g})"
                 t = "-" if row.get("escape_time") is None else f"{row['escape_time']:g}"
                 cells += [f"{pct} / {row['paper_sr2l_escape_pct']:g}", f"{t} / {row['paper_sr2l_escape_time']:g}"]
             body.append([f"{v:g}, {r:g}", *cells])
         header = ["V', R'"] + [f"{m}: {what}" for m in pursuers for what in ("%", "time")]
         lines += [f"## {agent.upper()}", "", *markdown_table(header, body), ""]
-    agents = {r["agent"] for r in rows}
-    if "sr2l" in agents:
-        notes = shortfalls(rows, "sr2l", "pfm" if "pfm" in agents else "")
-        lines += ["## Where our SR2L falls short (of the paper, or of our PFM)", ""]
-        lines += [f"- {n}" for n in notes] or ["- nowhere"]
+    agents = list(dict.fromkeys(r["agent"] for r in rows))
+    versus = "pfm" if "pfm" in agents else ""
+    for agent in (a for a in agents if a != "pfm"):
+        counts = table1_counts(rows, agent, versus) if versus else table1_counts(rows, agent, "none")
+        lines += [f"## Where {agent} falls short (of the paper at its precision, or of PFM)", "",
+                  f"{counts['cells']} cells: {counts['meets_paper']} meet the paper's escape rate, "
+                  + (f"{counts['at_or_above_pfm']} are at or above PFM, " if versus else "")
+                  + f"{counts['time_at_or_below_paper']} have a mean escape time at or below the paper's.", ""]
+        lines += [f"- {n}" for n in shortfalls(rows, agent, versus)] or ["- nowhere"]
         lines.append("")
     md_path = out_dir / "table1.md"
     md_path.write_text("\n".join(lines))

@@ -32,15 +32,16 @@ def still_pursuer():
 
 @pytest.fixture(scope="session")
 def compose_raw():
-    """``compose_raw(*overrides, entry="train")``: the Hydra-composed (untyped) config of an entry point."""
-    from hydra import compose, initialize_config_dir
+    """``compose_raw(*overrides, entry="train")``: the Hydra-composed (untyped) config of an entry point, from the
+    package ``cep.conf`` as the commands compose it."""
+    from hydra import compose, initialize_config_module
 
-    from cep.runs.config import CONF_DIR, register_configs
+    from cep.runs.config import CONF_PACKAGE, register_configs
 
     register_configs()
 
     def composed(*overrides, entry="train", hydra=False):
-        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+        with initialize_config_module(config_module=CONF_PACKAGE, version_base="1.3"):
             return compose(entry, overrides=list(overrides), return_hydra_config=hydra)
     return composed
 

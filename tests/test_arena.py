@@ -57,8 +57,8 @@ def test_start_region_must_be_wholly_inside():
     ({"kind": "rectangle", "depth": 5}, "bad parameters"),
     ({"kind": "l_shape", "size": 100, "notch": 150}, "notch"),
     ({"kind": "star", "inner_radius": 120}, "inner_radius"),
-    ({"kind": "regular_polygon", "n_sides": 2, "radius": 10}, "n_sides=2: must be an integer >= 3"),
-    ({"kind": "circle", "resolution": 2}, "resolution=2: must be an integer >= 3"),
+    ({"kind": "regular_polygon", "n_sides": 2, "radius": 10}, r"n_sides=2: must be an integer in \[3, 10000\]"),
+    ({"kind": "circle", "resolution": 2}, r"resolution=2: must be an integer in \[3, 10000\]"),
 ])
 def test_bad_arena_parameters_are_named(spec, message):
     with pytest.raises(ValueError, match=message):

@@ -100,14 +100,14 @@ def test_ratios_map_to_pursuer_speeds_and_the_evader_sensor(v, r, vp_max, re, co
 
 
 @pytest.mark.parametrize("override, message", [
-    ("pursuers=-3", "pursuers=-3: must be an integer >= 0"),
+    ("pursuers=-3", "pursuers=-3: must be an integer in [0, 1000]"),
     ("agent.scaffold.beta=150", r"agent.scaffold.beta=150.0: must be a finite number in [0, 100]"),
     ("agent.scaffold.beta=-1", "agent.scaffold.beta=-1.0"),
     ("env.pursuer_min_speed_fraction=1.5", "env.pursuer_min_speed_fraction=1.5: must be a finite number in (0, 1]"),
     ("speed_ratio=0", "speed_ratio=0.0: must be a finite number > 0"),
     ("agent.scaffold.comparator=oracle", "agent.scaffold.comparator='oracle': must be one of estimator, critic"),
     ("agent.name=ppo", "agent.name='ppo': must be one of iac, sr2l, pfm"),
-    ("train.episodes=0", "train.episodes=0: must be an integer >= 1"),
+    ("train.episodes=0", "train.episodes=0: must be an integer in [1, 10000000]"),
     ("agent.sac.gamma=1.5", "agent.sac.gamma=1.5"),
     ("agent.sac.ent_coef=lots", "agent.sac.ent_coef='lots'"),
     ("agent.scaffold.planner_reward=actual", "needs store_action=executed"),
@@ -128,12 +128,11 @@ def test_impossible_values_name_the_key_and_value(override, message, compose):
     ("env.start_center=[95,0]", "arena="),
 ])
 def test_the_start_up_check_names_the_config_key(override, key, compose):
-    cfg = compose(override)
     if key is None:
-        assert check_environment(cfg)["n_pursuers"] == 5
+        assert check_environment(compose(override))["n_pursuers"] == 5
         return
-    with pytest.raises(ConfigError) as err:
-        check_environment(cfg)
+    with pytest.raises(ConfigError) as err:  # by the schema's checks, or else by the env built at start-up
+        check_environment(compose(override))
     assert str(err.value).startswith(key), str(err.value)
 
 

@@ -6,6 +6,7 @@ import pytest
 
 from cep.runs import callbacks as callbacks_mod
 from cep.runs import train as train_mod
+from cep.runs.checkpoints import latest_checkpoint
 from cep.runs.records import read_rows
 from cep.runs.train import Interrupted, train
 
@@ -26,9 +27,12 @@ def test_the_command_line_run_writes_its_files(tmp_path, agent, policy, root):
         assert metrics["train"] is None and not (tmp_path / "model.zip").exists()
         return
     assert metrics["train"]["episodes"] == 3
-    for name in ("model.zip", "episodes.csv", "training_curve.png", "checkpoints/model.zip",
-                 "checkpoints/replay_buffer.pkl", "checkpoints/state.json"):
+    for name in ("model.zip", "episodes.csv", "training_curve.png"):
         assert (tmp_path / name).is_file(), name
+    ckpt, state = latest_checkpoint(tmp_path)
+    assert state["episodes"] == 3 and ckpt.name == str(metrics["train"]["num_timesteps"])
+    for name in ("model.zip", "replay_buffer.pkl", "episodes.csv", "evals.csv", "state.json", "MANIFEST.json"):
+        assert (ckpt / name).is_file(), name
     assert any((tmp_path / "tb").iterdir())
     rows = read_rows(tmp_path / "episodes.csv")
     assert [r["episode"] for r in rows] == [1, 2, 3]
@@ -45,7 +49,7 @@ def test_same_seed_gives_identical_metrics(tmp_path, smoke):
     b = train(smoke("seed=5"), tmp_path / "b")
     for m in (a, b):
         m.pop("wall_s"), m.pop("model")
-        m["train"].pop("wall_s"), m["train"].pop("steps_per_s")
+        m["train"].pop("wall_s"), m["train"].pop("steps_per_s"), m["train"].pop("segments_wall_s")
     assert a == b
     assert _without_times(read_rows(tmp_path / "a" / "episodes.csv")) == _without_times(
         read_rows(tmp_path / "b" / "episodes.csv"))
@@ -65,24 +69,38 @@ def test_resume_continues_the_step_and_episode_count(tmp_path, smoke):
     assert [r["episode"] for r in rows] == [1, 2, 3, 4]
     assert _without_times(rows[:2]) == _without_times(rows_two)
     assert rows[2]["num_timesteps"] > steps_after_two
-    state = json.loads((tmp_path / "checkpoints" / "state.json").read_text())
-    assert state == {"episodes": 4, "num_timesteps": second["train"]["num_timesteps"]}
+    ckpt, state = latest_checkpoint(tmp_path)
+    assert ckpt.name == str(second["train"]["num_timesteps"])
+    assert (state["episodes"], state["num_timesteps"]) == (4, second["train"]["num_timesteps"])
+    # the wall time is the total over both segments, each kept
+    segments = second["train"]["segments_wall_s"]
+    assert len(segments) == 2 and segments[0] == first["train"]["wall_s"]
+    assert second["train"]["wall_s"] == pytest.approx(sum(segments), abs=0.02) and state["segments_wall_s"] == segments
 
 
 @pytest.mark.slow
-def test_resume_from_the_command_line(tmp_path, root):
+def test_resume_from_the_command_line_appends_to_the_runs_own_log(tmp_path, root):
     run = tmp_path / "run"
     base = [sys.executable, "-m", "cep.train", "debug=smoke", "train.episodes=2", f"hydra.run.dir={run}"]
-    assert subprocess.run(base, cwd=root, capture_output=True, timeout=300).returncode == 0
-    proc = subprocess.run([sys.executable, "-m", "cep.train", f"resume={run}", "train.episodes=3",
-                           f"hydra.run.dir={tmp_path / 'resume_log'}"], cwd=root, capture_output=True, text=True,
-                          timeout=300)
+    assert subprocess.run(base, cwd=tmp_path, capture_output=True, timeout=300).returncode == 0
+    first_log = (run / "train.log").read_text()
+    first = json.loads((run / "metrics.json").read_text())["train"]
+    proc = subprocess.run([sys.executable, "-m", "cep.train", f"resume={run}", "train.episodes=3"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    assert json.loads((run / "checkpoints" / "state.json").read_text())["episodes"] == 3
-    bad = subprocess.run([sys.executable, "-m", "cep.train", f"resume={tmp_path / 'nowhere'}",
-                          f"hydra.run.dir={tmp_path / 'x'}"], cwd=root, capture_output=True, text=True, timeout=300)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run"]  # no new output folder
+    log = (run / "train.log").read_text()
+    assert log.startswith(first_log) and "resuming" in log[len(first_log):]
+    assert latest_checkpoint(run)[1]["episodes"] == 3
+    train = json.loads((run / "metrics.json").read_text())["train"]
+    assert train["resumed"] and train["segments_wall_s"][0] == first["wall_s"] and len(train["segments_wall_s"]) == 2
+    assert train["wall_s"] == pytest.approx(sum(train["segments_wall_s"]), abs=0.02)
+    assert (run / ".hydra" / "config.yaml").is_file() and list((run / ".hydra").glob("resume_*/overrides.yaml"))
+    bad = subprocess.run([sys.executable, "-m", "cep.train", f"resume={tmp_path / 'nowhere'}"], cwd=tmp_path,
+                         capture_output=True, text=True, timeout=300)
     assert bad.returncode == 2 and "not a cep run folder" in bad.stderr
     assert bad.stderr.count("not a cep run folder") == 1  # said once
+    assert not (tmp_path / "outputs").exists()  # refused before Hydra made a folder
 
 
 def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch, smoke):
@@ -95,7 +113,7 @@ def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch, smoke):
     monkeypatch.setattr(train_mod, "EpisodeLogger", Interrupting)
     with pytest.raises(Interrupted, match="resume="):
         train(smoke("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
-    state = json.loads((tmp_path / "checkpoints" / "state.json").read_text())
+    _, state = latest_checkpoint(tmp_path)
     assert state["episodes"] == 2 and state["num_timesteps"] > 0
     monkeypatch.undo()
     done = train(smoke("train.episodes=3"), tmp_path)
@@ -134,9 +152,9 @@ def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch,
     seen = []
     original = train_mod.save_checkpoint
 
-    def recording(model, run_dir, rows):
+    def recording(model, run_dir, rows, *args):
         seen.append((model.replay_buffer.pos, int(model.num_timesteps), len(rows)))
-        return original(model, run_dir, rows)
+        return original(model, run_dir, rows, *args)
 
     monkeypatch.setattr(train_mod, "save_checkpoint", recording)
     train(smoke("train.episodes=3", "train.checkpoint_every=2"), tmp_path)

@@ -40,9 +40,14 @@ class PotentialField:
         return np.array((fx, fy))
 
     def action(self, sensed: Sensed) -> np.ndarray:
-        """Unit-norm velocity command along F (float32, in the env's action space)."""
+        """Unit-norm velocity command along F (float32, in the env's action space).
+
+        Only F's direction matters, so the gains enter scaled by the larger of them: the same action for
+        any common scale of k_p and k_b (no overflow for huge gains, no zero force for tiny ones).
+        """
+        scale = max(self.k_p, self.k_b) or 1.0
         fx, fy = _net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
-                            self.k_p, self.k_b)
+                            self.k_p / scale, self.k_b / scale)
         norm = math.hypot(fx, fy)
         if norm < _EPS:
             return np.zeros(2, dtype=np.float32)

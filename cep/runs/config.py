@@ -1,34 +1,81 @@
 """Typed configuration: dataclass schemas for Hydra, their checks, run-config files, the Hydra entry helper.
 
 Plain dataclasses; this is the one module of the package that imports Hydra or OmegaConf (lazily).
-Hydra composes ``conf/train.yaml`` or ``conf/evaluate.yaml`` onto :class:`TrainRun` or
-:class:`EvaluateRun`, so an unknown key or a wrong type fails at composition; :func:`to_config`
-then builds the dataclasses and checks every value. Each value is checked once, by its owner: the
-env and the arena builders their parameters, the planner and the scaffold theirs, this module the
-rest; a :class:`cep.sim.checks.ParameterError` from an owner becomes a :class:`ConfigError` named
-by the config key. A field's comment is its documentation.
+Hydra composes ``cep/conf/train.yaml`` or ``cep/conf/evaluate.yaml`` (the repository's ``conf/``,
+shipped in the package as ``cep.conf``) onto :class:`TrainRun` or :class:`EvaluateRun`;
+:func:`to_config` then refuses keys the schema does not have, builds the dataclasses and checks
+every value. Each value is checked once, by its owner: the env and the arena builders their
+parameters, the planner and the scaffold theirs, this module the rest (and the limits of a run:
+memory, seeds, devices); a :class:`cep.sim.checks.ParameterError` from an owner becomes a
+:class:`ConfigError` named by the config key. A field's comment is its documentation.
+
+The rule: every value is either honoured exactly or refused at start-up with one line
+``key=value: allowed range or reason`` and exit status 2, never a traceback, a hang or a silent
+change. :func:`hydra_entry` composes and checks every job of a command before Hydra starts
+(:func:`precheck`), so Hydra's own composition errors end the same way.
 """
 
 from __future__ import annotations
 
+import math
+import os
+import re
 import sys
+import typing
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Any, Callable, List, Mapping, Optional
+from typing import Any, Callable, List, Mapping, Optional, Sequence
 
+import cep.conf
 from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES
 from cep.agents.sr2l import Scaffold
 from cep.sim import checks
+from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
+from cep.sim.env import MAX_PURSUERS, MAX_RAYS
+from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, substeps_needed
 
 AGENTS = ("iac", "sr2l", "pfm")
-CONF_DIR = Path(__file__).resolve().parents[2] / "conf"
+#: the Hydra configs: the package ``cep.conf`` (the repository's ``conf/``; inside a wheel, ``cep/conf/``)
+CONF_PACKAGE = "cep.conf"
+CONF_DIR = Path(cep.conf.__file__).resolve().parent
+
+# -- limits where there is no natural bound, so that nothing large is allocated or run by mistake -------------
+#: numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2^32 - 1]; so does every seed of a run
+SEED_MAX = 2**32 - 1
+#: the replay buffer, a sampled batch and the networks together must fit in this fraction of the machine's memory
+MEMORY_FRACTION = 0.5
+#: a hidden layer's width and the number of hidden layers: 8 layers of 4096 (SAC's five nets) hold ~2.7 GB
+MAX_NET_WIDTH, MAX_NET_DEPTH = 4096, 8
+#: gradient steps per update: 1000 at 64x64 nets take ~1 s of every env step
+MAX_GRADIENT_STEPS = 1000
+#: env steps between updates: 10^5 steps are ~300 default episodes without learning
+MAX_TRAIN_FREQ = 100_000
+#: SAC's losses are float32: an entropy coefficient above 1e6 drowns the reward (~1 a step) and can overflow
+MAX_ENT_COEF = 1e6
+#: envs stepped in one process (DummyVecEnv): beyond the cores, more envs are only slower
+MAX_ENVS = 64
+#: episodes run in lockstep by an evaluation (that many envs built at once)
+MAX_EVAL_BATCH = 1024
+#: every episode's record is held in memory and written to episodes.csv (~300 B each)
+MAX_EPISODES = 10_000_000
+#: steps before time-out: SB3's step budget train.episodes * t_max * n_envs must stay an int64
+MAX_T_MAX = 10_000_000
+#: the observation is float32 and only the ratio of the weights matters: K_s, W_l, W_b within [.., 1e6]
+MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
+#: SB3 stores rewards as float32: a bonus or a penalty beyond 1e6 swamps the per-step reward (~1)
+MAX_REWARD_TERM = 1e6
+#: torch.set_num_threads
+MAX_TORCH_THREADS = 256
 
 
 class ConfigError(ParameterError):
     """An impossible configuration value; the message names the config key, the value and what is allowed."""
+
+    def __init__(self, name: str, value: Any, allowed: str):
+        super().__init__(name, value, " ".join(str(allowed).split()))  # always one line
 
 
 @contextmanager
@@ -44,30 +91,83 @@ def config_keys(prefix: str = "", rename: Mapping[str, str] | None = None):
         raise ConfigError(key, err.value, err.allowed) from None
 
 
+def machine_memory() -> int:
+    """Bytes of memory this process may use: the machine's, or its cgroup's limit when lower."""
+    total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    for limit_file in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
+        try:
+            text = Path(limit_file).read_text().strip()
+        except OSError:
+            continue
+        if text.isdigit():
+            total = min(total, int(text))
+    return total
+
+
+def check_device(name: str, device: Any) -> str:
+    """``cpu``; ``cuda`` or ``cuda:N`` where torch sees CUDA (and N < its device count); ``mps`` where available."""
+    allowed = "must be cpu, cuda, cuda:<N> or mps"
+    checks.require(isinstance(device, str), name, device, allowed)
+    if device == "cpu":
+        return device
+    import torch
+
+    cuda = re.fullmatch(r"cuda(?::(\d+))?", device)
+    if cuda:
+        checks.require(torch.cuda.is_available(), name, device,
+                       f"CUDA is not available on this machine (torch {torch.__version__}): use device=cpu")
+        count = torch.cuda.device_count()
+        checks.require(cuda.group(1) is None or int(cuda.group(1)) < count, name, device,
+                       f"this machine has {count} CUDA device(s): cuda:0 to cuda:{count - 1}")
+        return device
+    if device == "mps":
+        checks.require(torch.backends.mps.is_available(), name, device,
+                       "MPS is not available on this machine: use device=cpu")
+        return device
+    raise ParameterError(name, device, allowed)
+
+
 @dataclass
 class ArenaConfig:
-    """An arena: ``kind`` and that kind's parameters (cep.sim.arena); parameters left null take the kind's defaults."""
+    """An arena: ``kind`` and that kind's parameters (cep.sim.arena); parameters left null take the kind's defaults.
+
+    Any arena has at most 10,000 vertices (``cep.sim.arena.MAX_VERTICES``: each edge costs every step).
+    """
 
     kind: str = "rectangle"  # rectangle | regular_polygon | circle | l_shape | star | vertices | file
     width: Optional[float] = None  # rectangle
     height: Optional[float] = None  # rectangle
-    center: Optional[List[float]] = None  # the shape's centre (m)
+    center: Optional[List[float]] = None  # the shape's centre [x, y] (m)
     radius: Optional[float] = None  # circle, regular_polygon (circumradius)
-    resolution: Optional[int] = None  # circle: number of sides
-    n_sides: Optional[int] = None  # regular_polygon
+    resolution: Optional[int] = None  # circle: number of sides, in [3, 10000]
+    n_sides: Optional[int] = None  # regular_polygon, in [3, 10000]
     rotation: Optional[float] = None  # regular_polygon: angle of the first vertex (rad)
     size: Optional[float] = None  # l_shape: side of the square
     notch: Optional[float] = None  # l_shape: side of the removed corner square
-    n_points: Optional[int] = None  # star
+    n_points: Optional[int] = None  # star, in [3, 5000]
     outer_radius: Optional[float] = None  # star
     inner_radius: Optional[float] = None  # star
-    vertices: Optional[List[List[float]]] = None  # vertices: [[x, y], ...]
-    path: Optional[str] = None  # file: a .wkt or .geojson polygon
+    # vertices: [[x, y], ...], ints or floats (typed Any: OmegaConf's List[List[float]] refuses ints); 3 to 10000
+    vertices: Optional[List[Any]] = None
+    path: Optional[str] = None  # file: a .wkt or .geojson polygon (no holes)
 
     def check(self) -> None:
         for kind, key in (("file", "path"), ("vertices", "vertices")):
             checks.require(self.kind != kind or getattr(self, key) is not None, f"arena.{key}", getattr(self, key),
                            f"arena kind {kind!r} needs arena.{key}")
+        if self.vertices is not None:
+            allowed = "must be a list of 3 to 10000 [x, y] pairs of finite numbers"
+            vertices = self.vertices
+            checks.require(len(vertices) <= MAX_VERTICES + 1, "arena.vertices", f"<{len(vertices)} vertices>",
+                           allowed + " (MAX_VERTICES: each edge costs every step)")
+            for vertex in vertices:
+                ok = isinstance(vertex, Sequence) and not isinstance(vertex, str) and len(vertex) == 2
+                try:
+                    ok = ok and all(checks.number("arena.vertices", c) is not None for c in vertex)
+                except ParameterError:
+                    ok = False
+                checks.require(ok, "arena.vertices", vertices, allowed)
+            self.vertices = [[float(x), float(y)] for x, y in vertices]
 
     def spec(self) -> dict:
         """The arena builder's mapping: ``kind`` plus the parameters that were set."""
@@ -85,56 +185,123 @@ class EnvConfig:
     pursuer_min_speed_fraction: float = 0.5  # Vp_min = this * Vp_max (the paper: 5 of 10 m/s), in (0, 1]
     pursuer_sensing_radius: float = 10.0  # R_p (m); the evader's R_e = R_p * sensing_ratio
     pursuer_sensing_radius_min: Optional[float] = None  # heterogeneous R_p in [this, R_p]; null: all R_p
-    dt: float = 0.1  # s per step
-    t_max: int = 300  # steps before time-out
+    # s per step; Vp_max * dt may be at most 32 pursuer radii (64 physics substeps of half a radius each)
+    dt: float = 0.1
+    t_max: int = 300  # steps before time-out, in [1, 1e7] (SB3's step budget episodes * t_max stays an int64)
     capture_radius: float = 1.0  # m (delta_r; not given in the paper)
     pursuer_radius: float = 1.0  # m, the LIDAR's target
-    n_rays: int = 72  # N_s, LIDAR and boundary rays
-    lidar_weight: float = 1.0  # W_l
-    boundary_weight: float = 1.0  # W_b
-    k_s: float = 1.0  # K_s
+    n_rays: int = 72  # N_s, LIDAR and boundary rays, in [1, 3600] (0.1 degree apart)
+    lidar_weight: float = 1.0  # W_l, in [0, 1e6] (only W_l / W_b matters; W_l + W_b > 0)
+    boundary_weight: float = 1.0  # W_b, in [0, 1e6]
+    k_s: float = 1.0  # K_s, in [1e-6, 1e6] (the observation is float32)
     max_boundary_distance: Optional[float] = None  # R_b (m); null: from the polygon (the paper's convergence run: 200)
     start_center: List[float] = field(default_factory=lambda: [0.0, 0.0])  # centre of Omega
     start_size: float = 20.0  # side of Omega (m)
     ray_frame: str = "world"  # world | heading
-    reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2)
-    escape_bonus: float = 0.0
-    capture_penalty: float = 0.0
+    reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
+    escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)
+    capture_penalty: float = 0.0  # in [0, 1e6]
 
     def check(self) -> None:
         # the one value the env does not see as such (it becomes pursuer_min_speed)
         checks.number("env.pursuer_min_speed_fraction", self.pursuer_min_speed_fraction, low=0.0, high=1.0,
                       low_open=True)
+        # the run's limits (float32 observations and rewards, the replay buffer's size), before anything is built
+        checks.integer("env.n_rays", self.n_rays, low=1, high=MAX_RAYS)
+        checks.integer("env.t_max", self.t_max, low=1, high=MAX_T_MAX)
+        checks.number("env.k_s", self.k_s, low=MIN_K_S, high=MAX_STATE_SCALE)
+        checks.number("env.lidar_weight", self.lidar_weight, low=0.0, high=MAX_STATE_SCALE)
+        checks.number("env.boundary_weight", self.boundary_weight, low=0.0, high=MAX_STATE_SCALE)
+        checks.require(self.lidar_weight + self.boundary_weight > 0, "env.boundary_weight", self.boundary_weight,
+                       "env.lidar_weight + env.boundary_weight must be > 0 (the state divides by it)")
+        checks.number("env.escape_bonus", self.escape_bonus, low=0.0, high=MAX_REWARD_TERM)
+        checks.number("env.capture_penalty", self.capture_penalty, low=0.0, high=MAX_REWARD_TERM)
+        for name in ("evader_max_speed", "pursuer_sensing_radius", "dt", "pursuer_radius"):
+            checks.positive(f"env.{name}", getattr(self, name))
+
+
+def transition_bytes(n_rays: int) -> int:
+    """Bytes of one replay-buffer transition: obs and next obs (float32 each), action (2), reward, done, timeout."""
+    return (2 * n_rays + 5) * 4
+
+
+def net_bytes(n_rays: int, net_arch: Sequence[int]) -> int:
+    """Bytes of SAC's networks: actor, two critics and their two targets, with gradients and Adam's two moments."""
+    def params(inputs: int, outputs: int) -> int:
+        sizes = [inputs, *net_arch, outputs]
+        return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:]))
+
+    actor, critic = params(n_rays, 4), params(n_rays + 2, 1)  # the actor: mean and log-std of 2 actions
+    return 4 * (4 * actor + 2 * critic * 5)  # trained nets x4 (weights, grads, 2 moments); targets x1
+
+
+def batch_bytes(n_rays: int, batch_size: int, net_arch: Sequence[int]) -> int:
+    """Bytes of one gradient step's batch: the sampled transitions and ~12 layers' activations kept for backward."""
+    return batch_size * (transition_bytes(n_rays) + 12 * 4 * sum(net_arch))
 
 
 @dataclass
 class SACConfig:
-    """stable-baselines3 SAC hyperparameters (shared by IAC and SR2L), checked here so SB3's assertions never fire."""
+    """stable-baselines3 SAC hyperparameters (shared by IAC and SR2L), checked here so SB3's assertions never fire.
 
-    learning_rate: float = 3e-4
+    Memory: the replay buffer (buffer_size * (2 * n_rays + 5) * 4 bytes), a batch and the networks must fit in
+    half the machine's memory together; checked before anything is allocated.
+    """
+
+    learning_rate: float = 3e-4  # in (0, 1]
     buffer_size: int = 100_000  # transitions; ~25 MB at 72 rays (SB3's default 1e6 pickles to ~600 MB)
-    batch_size: int = 256
+    batch_size: int = 256  # in [1, buffer_size]
     gamma: float = 0.001  # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret)
-    tau: float = 0.005
+    tau: float = 0.005  # in (0, 1]
     learning_starts: int = 1000  # env steps of warm-up (uniform random actions; SR2L's scaffold still acts)
-    train_freq: int = 1  # env steps between updates
-    gradient_steps: int = 1
-    ent_coef: str = "auto"  # "auto", "auto_0.1" or a number as a string
-    net_arch: List[int] = field(default_factory=lambda: [64, 64])
+    train_freq: int = 1  # env steps between updates, in [1, 1e5]
+    gradient_steps: int = 1  # per update, in [1, 1000] (SB3's -1, "as many as steps collected", is not offered)
+    ent_coef: str = "auto"  # "auto", "auto_<x>" (learned, starting at x) or a number, x in (0, 1e6]
+    net_arch: List[int] = field(default_factory=lambda: [64, 64])  # hidden widths in [1, 4096], at most 8 layers
 
-    def check(self) -> None:
-        checks.positive("learning_rate", self.learning_rate)
+    def check(self, n_rays: int = 72) -> None:
+        budget = int(MEMORY_FRACTION * machine_memory())
+        checks.positive("learning_rate", self.learning_rate, high=1.0)
+        buffer_max = max(1, budget // transition_bytes(n_rays))
         checks.integer("buffer_size", self.buffer_size, low=1)
-        checks.integer("batch_size", self.batch_size, low=1)
+        checks.require(self.buffer_size <= buffer_max, "buffer_size", self.buffer_size,
+                       f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
+                       f"buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this machine's memory "
+                       f"({budget / 2**30:.1f} GiB)")
+        checks.integer("batch_size", self.batch_size, low=1, high=self.buffer_size)
         checks.number("gamma", self.gamma, low=0.0, high=1.0)
         checks.number("tau", self.tau, low=0.0, high=1.0, low_open=True)
         checks.integer("learning_starts", self.learning_starts, low=0)
-        checks.require(all(n >= 1 for n in self.net_arch), "net_arch", self.net_arch, "layer sizes must be >= 1")
-        if not self.ent_coef.startswith("auto"):
-            try:
-                checks.positive("ent_coef", float(self.ent_coef))
-            except ValueError:
-                raise ParameterError("ent_coef", self.ent_coef, "must be 'auto', 'auto_<x>' or a number") from None
+        checks.integer("train_freq", self.train_freq, low=1, high=MAX_TRAIN_FREQ)
+        checks.integer("gradient_steps", self.gradient_steps, low=1, high=MAX_GRADIENT_STEPS)
+        self._check_ent_coef()
+        arch = self.net_arch
+        ok = isinstance(arch, Sequence) and len(arch) <= MAX_NET_DEPTH and all(
+            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch)
+        checks.require(ok, "net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} "
+                       "layers")
+        buffer = self.buffer_size * transition_bytes(n_rays)
+        used = buffer + batch_bytes(n_rays, self.batch_size, arch)
+        half = f"half this machine's memory ({budget / 2**30:.1f} GiB)"
+        checks.require(used <= budget, "batch_size", self.batch_size,
+                       f"a gradient step's batch and activations (~{(used - buffer) / 2**30:.1f} GiB) and the "
+                       f"replay buffer must fit in {half}")
+        checks.require(used + net_bytes(n_rays, arch) <= budget, "net_arch", arch,
+                       f"the networks (~{net_bytes(n_rays, arch) / 2**30:.1f} GiB with gradients and Adam's moments), "
+                       f"the batch and the replay buffer must fit in {half}")
+
+    def _check_ent_coef(self) -> None:
+        allowed = f"must be 'auto', 'auto_<x>' or a number x, with x in (0, {MAX_ENT_COEF:g}]"
+        value = self.ent_coef
+        checks.require(isinstance(value, str), "ent_coef", value, allowed)
+        if value == "auto":
+            return
+        number = value[len("auto_"):] if value.startswith("auto_") else value
+        try:
+            x = float(number)
+        except ValueError:
+            raise ParameterError("ent_coef", value, allowed) from None
+        checks.require(math.isfinite(x) and 0 < x <= MAX_ENT_COEF, "ent_coef", value, allowed)
 
     def sb3_kwargs(self) -> dict:
         """Keyword arguments of SB3's SAC."""
@@ -163,11 +330,11 @@ class AgentConfig:
     scaffold: Scaffold = field(default_factory=Scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
-    def check(self) -> None:
+    def check(self, n_rays: int = 72) -> None:
         with config_keys():
             checks.choice("agent.name", self.name, AGENTS)
         with config_keys("agent.sac."):
-            self.sac.check()
+            self.sac.check(n_rays)
         with config_keys("agent.scaffold."):
             self.scaffold.check()
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
@@ -180,32 +347,43 @@ class AgentConfig:
 
 @dataclass
 class TrainConfig:
-    episodes: int = 100  # training budget in episodes
+    episodes: int = 100  # training budget in episodes, in [1, 1e7]
     checkpoint_every: int = 25  # episodes between checkpoints (model + replay buffer); 0: only at the end
-    n_envs: int = 1  # parallel envs (DummyVecEnv)
-    progress_bar: bool = True
+    n_envs: int = 1  # parallel envs (DummyVecEnv), in [1, 64]
+    progress_bar: Any = True  # true | false (typed Any so that a value such as 2 is refused, not read as true)
     eval_every: int = 0  # episodes between evaluations of the actor alone during training (0: none); evals.csv
-    eval_episodes: int = 50  # episodes of each such evaluation (the first seeds of the eval seed bank)
+    eval_episodes: int = 50  # episodes of each such evaluation (the first seeds of the eval seed bank), in [1, 1e7]
 
     def check(self) -> None:
-        checks.integer("train.episodes", self.episodes, low=1)
+        checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
         checks.integer("train.eval_every", self.eval_every, low=0)
-        checks.integer("train.eval_episodes", self.eval_episodes, low=1)
+        checks.integer("train.eval_episodes", self.eval_episodes, low=1, high=MAX_EPISODES)
         checks.integer("train.checkpoint_every", self.checkpoint_every, low=0)
-        checks.integer("train.n_envs", self.n_envs, low=1)
+        checks.integer("train.n_envs", self.n_envs, low=1, high=MAX_ENVS)
+        checks.require(isinstance(self.progress_bar, bool), "train.progress_bar", self.progress_bar,
+                       "must be true or false")
 
 
 @dataclass
 class EvalConfig:
-    episodes: int = 200  # Monte-Carlo episodes (Table 1 uses 1000)
-    seed: int = 1_000_000  # seed bank: episode k starts from reset(seed=seed + k), the same for every agent
-    batch: int = 64  # episodes run in lockstep (one batched policy call per step)
+    episodes: int = 200  # Monte-Carlo episodes (Table 1 uses 1000), in [1, 1e7]
+    # seed bank: episode k starts from reset(seed=seed + k), the same for every agent; seed + episodes - 1 <= 2^32 - 1
+    seed: int = 1_000_000
+    batch: int = 64  # episodes run in lockstep (one batched policy call per step), in [1, 1024]
     policy: str = "deployed"  # an SR2L run as deployed (actor + scaffold, SPEC 3) | actor (the actor alone)
 
     def check(self) -> None:
-        checks.integer("eval.episodes", self.episodes, low=1)
-        checks.integer("eval.batch", self.batch, low=1)
+        checks.integer("eval.episodes", self.episodes, low=1, high=MAX_EPISODES)
+        checks.integer("eval.seed", self.seed, low=0, high=SEED_MAX)
+        checks.require(self.seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.seed,
+                       f"the seed bank eval.seed + k, k < eval.episodes={self.episodes}, must stay <= {SEED_MAX}: "
+                       f"eval.seed <= {SEED_MAX - self.episodes + 1}")
+        checks.integer("eval.batch", self.batch, low=1, high=MAX_EVAL_BATCH)
         checks.choice("eval.policy", self.policy, SR2L_MODES)
+
+
+#: the keys whose product gives the pursuers' top speed Vp_max * dt / pursuer_radius, in the order they are blamed
+_SPEED_KEYS = ("speed_ratio", "env.evader_max_speed", "env.dt", "env.pursuer_radius")
 
 
 @dataclass
@@ -216,30 +394,66 @@ class Config:
     agent: AgentConfig = field(default_factory=AgentConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
-    pursuers: int = 30  # number of pursuers m
-    seed: int = 0
+    pursuers: int = 30  # number of pursuers m, in [0, 1000] (cep.sim.env.MAX_PURSUERS: ~1 us each per substep)
+    seed: int = 0  # in [0, 2^32 - 1]
     speed_ratio: float = 1.5  # V' = Ve_max / Vp_max
     sensing_ratio: float = 1.5  # R' = R_e / R_p
-    torch_threads: int = 1  # torch.set_num_threads; 1 is fastest for small nets on a shared 2-core machine
-    device: str = "cpu"
+    torch_threads: int = 1  # torch.set_num_threads, in [1, 256]; 1 is fastest for small nets on a shared 2-core machine
+    device: str = "cpu"  # cpu | cuda | cuda:<N> | mps, only where torch sees that device
 
     def check(self) -> "Config":
         """Raise :class:`ConfigError` naming the first impossible value; return self."""
         with config_keys():
-            checks.integer("pursuers", self.pursuers, low=0)
+            checks.integer("pursuers", self.pursuers, low=0, high=MAX_PURSUERS)
+            checks.integer("seed", self.seed, low=0, high=SEED_MAX)
             checks.positive("speed_ratio", self.speed_ratio)
             checks.positive("sensing_ratio", self.sensing_ratio)
-            checks.integer("torch_threads", self.torch_threads, low=1)
+            checks.integer("torch_threads", self.torch_threads, low=1, high=MAX_TORCH_THREADS)
+            check_device("device", self.device)
             self.arena.check()
             self.env.check()
             self.eval.check()
             for section in self._sections():
                 section.check()
-        self.agent.check()
+            self._check_derived()
+        self.agent.check(self.env.n_rays)
         return self
 
     def _sections(self) -> list:
         return []
+
+    def _blame(self, keys: Sequence[str]) -> str:
+        """The first of ``keys`` set away from its default (the one the user most likely changed), else the first."""
+        default = type(self)()
+        for key in keys:
+            if _get(self, key) != _get(default, key):
+                return key
+        return keys[0]
+
+    def _check_derived(self) -> None:
+        """The env keywords computed from several keys (SPEC 4's ratio mapping), each refusal named by one of them."""
+        env = self.env
+        vp_max, dt, radius = env.evader_max_speed / self.speed_ratio, env.dt, env.pursuer_radius
+        key = self._blame(_SPEED_KEYS)
+        value = _get(self, key)
+        checks.require(math.isfinite(vp_max) and vp_max > 0, key, value,
+                       f"the pursuers' top speed Vp_max = env.evader_max_speed / speed_ratio = {vp_max:g} m/s must be "
+                       "a finite number > 0")
+        if substeps_needed(vp_max, dt, radius) > MAX_SUBSTEPS:
+            reach = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * radius  # the farthest a pursuer may travel in one env step
+            bound = {"speed_ratio": f">= {env.evader_max_speed * dt / reach:.6g}",
+                     "env.evader_max_speed": f"<= {reach * self.speed_ratio / dt:.6g} m/s",
+                     "env.dt": f"<= {reach / vp_max:.6g} s",
+                     "env.pursuer_radius": f">= {vp_max * dt / (MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP):.6g} m"}[key]
+            raise ParameterError(key, value, f"must be {bound}: a pursuer at Vp_max = env.evader_max_speed / "
+                                 f"speed_ratio = {vp_max:g} m/s covers {vp_max * dt:g} m in env.dt = {dt:g} s, and a "
+                                 f"step is at most {MAX_SUBSTEPS} physics substeps of {TRAVEL_PER_SUBSTEP:g} pursuer "
+                                 f"radius (env.pursuer_radius = {radius:g} m): {reach:g} m")
+        r_e = env.pursuer_sensing_radius * self.sensing_ratio
+        key = self._blame(("sensing_ratio", "env.pursuer_sensing_radius"))
+        checks.require(math.isfinite(r_e) and r_e > 0, key, _get(self, key),
+                       f"the evader's sensing radius R_e = env.pursuer_sensing_radius * sensing_ratio = {r_e:g} m "
+                       "must be a finite number > 0")
 
     def env_kwargs(self) -> dict:
         """Keyword arguments of ``gymnasium.make("cep/ConfinementEscape-v0")`` (SPEC 4's ratio mapping)."""
@@ -250,16 +464,43 @@ class Config:
                 "pursuer_max_speed": vp_max, "pursuer_min_speed": fraction * vp_max,
                 "evader_sensing_radius": self.env.pursuer_sensing_radius * self.sensing_ratio, **env}
 
+    def ignored(self, key: str) -> str | None:
+        """Why a command-line override of ``key`` would have no effect in this config (it is then refused)."""
+        return None
+
+
+def _get(obj: Any, key: str) -> Any:
+    for part in key.split("."):
+        obj = getattr(obj, part)
+    return obj
+
 
 @dataclass
 class TrainRun(Config):
     """``python -m cep.train`` (conf/train.yaml)."""
 
     train: TrainConfig = field(default_factory=TrainConfig)
-    resume: Optional[str] = None  # a run folder to continue (its config and checkpoint)
+    resume: Optional[str] = None  # a run folder to continue (its config and checkpoint); only train.episodes may change
 
     def _sections(self) -> list:
-        return [self.train]
+        return [self.train, _SeedBank(self.eval.seed, self.train.eval_episodes if self.train.eval_every else 1)]
+
+    def ignored(self, key: str) -> str | None:
+        if self.agent.name == "pfm" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
+            return "agent=pfm trains nothing: its run is the evaluation of the planner (eval.*, agent.planner.*)"
+        return None
+
+
+@dataclass
+class _SeedBank:
+    """The evaluations during training use the first ``episodes`` seeds of the eval seed bank."""
+
+    seed: int
+    episodes: int
+
+    def check(self) -> None:
+        checks.require(self.seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.seed,
+                       f"the seed bank eval.seed + k, k < train.eval_episodes={self.episodes}, must stay <= {SEED_MAX}")
 
 
 @dataclass
@@ -267,6 +508,19 @@ class EvaluateRun(Config):
     """``python -m cep.evaluate`` (conf/evaluate.yaml)."""
 
     model: Optional[str] = None  # a trained run folder (or its model.zip) to evaluate; null with agent=pfm
+
+    def ignored(self, key: str) -> str | None:
+        if key == "seed":
+            return "cep.evaluate plays the seed bank eval.seed + k: set eval.seed"
+        if key.startswith(("agent.sac.", "train.")):
+            return "cep.evaluate trains nothing"
+        if self.model is not None and key.startswith(RUN_SECTIONS):
+            return f"with model=, {key.rsplit('.', 1)[0]}.* comes from the run's own config"
+        return None
+
+
+#: what an evaluated run brings with it: cep.evaluate model=<run> refuses other values for these
+RUN_SECTIONS = ("env.", "agent.sac.", "agent.scaffold.", "agent.planner.")
 
 
 #: env keyword -> the config key it comes from, for the start-up check's messages
@@ -279,18 +533,26 @@ def check_environment(cfg: Config) -> dict:
 
     Returns the env keywords; raises a ConfigError named by the config key.
     """
+    return start_up_env(cfg)[0]
+
+
+def start_up_env(cfg: Config):
+    """(env keywords, the env after its first reset) of :func:`check_environment`."""
     from cep.sim.env import ConfinementEscapeEnv
 
     kwargs = cfg.env_kwargs()
     rename = {**{k: f"env.{k}" for k in kwargs}, **ENV_KEYS, **{k: f"arena.{k}" for k in cfg.arena.spec()}}
     try:
         with config_keys(rename=rename):
-            ConfinementEscapeEnv(**kwargs).reset(seed=0)  # reset too: e.g. a start region leaving no room
+            env = ConfinementEscapeEnv(**kwargs)
+            env.reset(seed=cfg.seed)  # reset too: e.g. a start region leaving no room
     except ConfigError:
         raise
     except ValueError as err:  # a geometric problem of the arena or the start region, said in words
-        raise ConfigError("arena", cfg.arena.spec(), str(err)) from None
-    return kwargs
+        key = {"vertices": "arena.vertices", "file": "arena.path"}.get(cfg.arena.kind, "arena")
+        value = {"arena.vertices": cfg.arena.vertices, "arena.path": cfg.arena.path}.get(key, cfg.arena.spec())
+        raise ConfigError(key, value, str(err)) from None
+    return kwargs, env
 
 
 def register_configs() -> None:
@@ -302,13 +564,62 @@ def register_configs() -> None:
     store.store(name="evaluate_schema", node=EvaluateRun)
 
 
-def to_config(cfg, schema: type = None) -> Config:
-    """The typed, checked config of a composed Hydra config (raises ConfigError)."""
+def schema_keys(schema: type = TrainRun, prefix: str = "") -> set[str]:
+    """Every dotted key of a schema (sections and leaves)."""
+    keys = set()
+    hints = typing.get_type_hints(schema)
+    for f in fields(schema):
+        keys.add(prefix + f.name)
+        if is_dataclass(hints[f.name]):
+            keys |= schema_keys(hints[f.name], f"{prefix}{f.name}.")
+    return keys
+
+
+def _check_keys(node, schema: type, prefix: str = "") -> None:
+    """Refuse a key the schema lacks (``+foo=1`` would be dropped silently) or a schema key deleted (``~key``)."""
+    names = [f.name for f in fields(schema)]
+    for key in node.keys():
+        if key not in names:
+            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix or 'the config '}has no "
+                              f"{key!r} ({', '.join(names)})")
+    hints = typing.get_type_hints(schema)
+    for f in fields(schema):
+        if f.name not in node:
+            raise ConfigError(f"{prefix}{f.name}", None, "a key of the schema cannot be deleted (~key): set it instead")
+        if is_dataclass(hints[f.name]) and hasattr(node[f.name], "keys"):
+            _check_keys(node[f.name], hints[f.name], f"{prefix}{f.name}.")
+
+
+def _plain(node, key: str) -> Any:
+    """``node[key]`` as plain data, for a message."""
     from omegaconf import OmegaConf
 
-    if schema is not None:
-        cfg = OmegaConf.merge(OmegaConf.structured(schema), cfg)
-    return OmegaConf.to_object(cfg).check()
+    try:
+        value = node[key]
+        return OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
+    except Exception:  # an unresolvable interpolation, say: show it as written
+        return "?"
+
+
+def to_config(cfg, schema: type = None) -> Config:
+    """The typed, checked config of a composed Hydra config (raises ConfigError, and only ConfigError)."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    try:
+        if schema is not None:
+            cfg = OmegaConf.merge(OmegaConf.structured(schema), cfg)
+        _check_keys(cfg, OmegaConf.get_type(cfg))
+        typed = OmegaConf.to_object(cfg)
+    except OmegaConfBaseException as err:
+        raise _omegaconf_error(err) from None
+    return typed.check()
+
+
+def _omegaconf_error(err) -> ConfigError:
+    key = re.sub(r"\[\d+\]$", "", getattr(err, "full_key", None) or "config")
+    value = getattr(err, "value", None)
+    return ConfigError(key, value if value is not None else "?", getattr(err, "msg", str(err)).splitlines()[0])
 
 
 def save_run_config(cfg: Config, path: str | Path) -> None:
@@ -325,26 +636,166 @@ def load_run_config(run_dir: str | Path) -> TrainRun:
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
         raise ConfigError("run folder", str(run_dir), "no config.yaml there; not a cep run folder")
-    return to_config(OmegaConf.load(path), TrainRun)
+    try:
+        raw = OmegaConf.load(path)
+    except Exception as err:  # yaml's errors are of several types
+        raise ConfigError("run folder", str(run_dir), f"its config.yaml cannot be read: {err}") from None
+    return to_config(raw, TrainRun)
 
 
 def exit_with_config_error(err: ConfigError) -> None:
     """The command-line ending for a bad configuration: one line on stderr, exit status 2."""
-    print(f"cep: config error: {err}", file=sys.stderr)
+    print(f"cep: config error: {err}", file=sys.stderr, flush=True)
     sys.exit(2)
 
 
-def hydra_entry(config_name: str, task: Callable[[Any, Any], Any]) -> None:
-    """Run ``task(typed_config, hydra_config)`` under ``@hydra.main`` with ``conf/<config_name>.yaml``.
+# -- composing and checking a command before Hydra runs it ------------------------------------------------------
 
-    A ConfigError, wherever it is raised, ends the command with one line and exit status 2.
+def _groups() -> set[str]:
+    return {p.name for p in CONF_DIR.iterdir() if p.is_dir() and not p.name.startswith("_")} | {"hydra"}
+
+
+def _override_text(overrides: Sequence[str]) -> dict[str, str]:
+    """key -> value as typed, for every ``[+~]key=value`` of ``overrides``."""
+    out = {}
+    for item in overrides:
+        key, _, value = item.partition("=")
+        out[key.lstrip("+~").split("@")[0]] = value
+    return out
+
+
+def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
+    """Hydra's composition error (several lines, a traceback hint) as one ConfigError naming the key."""
+    from hydra.errors import MissingConfigException, OverrideParseException
+
+    typed = _override_text(overrides)
+    text = str(err)
+    first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
+    if isinstance(err, OverrideParseException):
+        key, _, value = err.override.partition("=")
+        return ConfigError(key.lstrip("+~") or "override", value, f"cannot parse this override: {first}")
+    if isinstance(err, MissingConfigException) and err.options is not None and err.missing_cfg_file:
+        group = err.missing_cfg_file.rpartition("/")[0] or err.missing_cfg_file
+        return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
+                           f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
+    cause = err.__cause__
+    full_key = getattr(cause, "full_key", None)
+    if full_key:
+        key = re.sub(r"\[\d+\]$", "", full_key)
+        msg = getattr(cause, "msg", str(cause)).splitlines()[0]
+        if "not in" in msg or "Could not override" in text:
+            msg = f"unknown key ({msg}; see cep/runs/config.py for the schema)"
+        return ConfigError(key, typed.get(key, typed.get(full_key, "?")), msg)
+    for key, value in typed.items():  # the message quotes the override or its key
+        if f"'{key}'" in text or f"{key}={value}" in text:
+            return ConfigError(key, value, first)
+    return ConfigError("overrides", " ".join(overrides), first)
+
+
+@contextmanager
+def hydra_errors(overrides: Sequence[str]):
+    """Any exception of Hydra's composition (or of OmegaConf's) becomes one ConfigError."""
+    try:
+        yield
+    except ConfigError:
+        raise
+    except Exception as err:
+        raise _hydra_error(err, overrides) from None
+
+
+def _refuse_null_groups(overrides: Sequence[str]) -> None:
+    groups = _groups()
+    for item in overrides:
+        key, _, value = item.partition("=")
+        group = key.lstrip("+~").split("@")[0]
+        if value == "null" and (group in groups or "/" in group):
+            options = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+            raise ConfigError(group, "null", f"a config group takes one of its options ({', '.join(options)}); "
+                              "leave it out for its default")
+
+
+def _sweep_jobs(base, loader) -> list[list[str]]:
+    """The override lists of a multirun's jobs, as Hydra's basic sweeper makes them."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import OmegaConf
+
+    params = OmegaConf.to_container(base.hydra.sweeper.get("params") or {})
+    arguments = [f"{k}={v}" for k, v in params.items()] + list(base.hydra.overrides.task)
+    parsed = OverridesParser.create(config_loader=loader).parse_overrides(arguments)
+    return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
+
+
+#: ``prepare(cfg, overrides, multirun) -> (cfg, extra Hydra overrides)``: an entry point's own start-up check
+Prepare = Callable[[Config, List[str], bool], "tuple[Config, list[str]]"]
+
+
+def precheck(config_name: str, overrides: Sequence[str], multirun: bool = False,
+             prepare: Prepare | None = None) -> list[str]:
+    """Compose and check every job of a command, as Hydra will, before Hydra starts: a ConfigError names the
+    first bad value. Returns Hydra overrides to add (``prepare``'s, e.g. a resumed run's own folder)."""
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.types import RunMode
+    from omegaconf import open_dict
+
+    overrides = list(overrides)
+    _refuse_null_groups(overrides)
+    register_configs()
+    extra: list[str] = []
+    with initialize_config_module(config_module=CONF_PACKAGE, version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        mode = RunMode.MULTIRUN if multirun else RunMode.RUN
+        with hydra_errors(overrides):
+            base = loader.load_configuration(config_name, overrides, run_mode=mode)
+            jobs = [overrides]
+            if multirun and str(base.hydra.sweeper.get("_target_", "")).endswith("BasicSweeper"):
+                jobs = _sweep_jobs(base, loader)
+        for job in jobs:
+            with hydra_errors(job):
+                raw = loader.load_sweep_config(base, job) if multirun else base
+                with open_dict(raw):
+                    del raw["hydra"]
+                parsed = OverridesParser.create(config_loader=loader).parse_overrides(job)
+            cfg = to_config(raw)
+            groups = _groups()
+            for override in parsed:
+                key = override.key_or_group
+                reason = None if key in groups or "/" in key else cfg.ignored(key)
+                if reason:
+                    try:
+                        value = _get(cfg, key)
+                    except AttributeError:
+                        value = override.get_value_element_as_str()
+                    raise ConfigError(key, value, reason)
+            if prepare is not None:
+                cfg, extra = prepare(cfg, job, multirun)
+            check_environment(cfg)
+    return extra
+
+
+def hydra_entry(config_name: str, task: Callable[[Any, Any], Any], prepare: Prepare | None = None) -> None:
+    """Run ``task(typed_config, hydra_config)`` under ``@hydra.main`` with ``cep/conf/<config_name>.yaml``.
+
+    Every job of the command is composed and checked first (:func:`precheck`); a ConfigError, there or
+    wherever it is raised later, ends the command with one line on stderr and exit status 2.
     """
     import hydra
+    from hydra._internal.utils import get_args_parser
     from hydra.core.hydra_config import HydraConfig
 
     register_configs()
+    args = get_args_parser().parse_args()  # argparse: a bad flag is one usage line and exit status 2
+    informative = (args.help or args.hydra_help or args.cfg or args.info or args.shell_completion
+                   or args.experimental_rerun or args.config_path or args.config_dir)
+    if not informative:
+        try:
+            sys.argv += precheck(args.config_name or config_name, args.overrides, bool(args.multirun), prepare)
+        except ConfigError as err:
+            exit_with_config_error(err)
 
-    @hydra.main(config_path=str(CONF_DIR), config_name=config_name, version_base="1.3")
+    @hydra.main(config_path=f"pkg://{CONF_PACKAGE}", config_name=config_name, version_base="1.3")
     def main(cfg):
         try:
             return task(to_config(cfg), HydraConfig.get())
@@ -352,3 +803,9 @@ def hydra_entry(config_name: str, task: Callable[[Any, Any], Any]) -> None:
             exit_with_config_error(err)
 
     main()
+
+
+def quote_override(value: str) -> str:
+    """``value`` as a Hydra override value, quoted so that any path survives Hydra's override grammar."""
+    return "'" + str(value).replace("\\", "\\\\").replace("'", "\\'") + "'"
+

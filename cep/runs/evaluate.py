@@ -7,7 +7,8 @@
     python -m cep.evaluate model=<run> arena=star eval.episodes=1000
 
 Any arena, pursuer count and ratios can be set; ``env.*`` (the observation and reward model)
-comes from the run's own config, so the policy sees what it was trained on. Episodes run in
+comes from the run's own config, so the policy sees what it was trained on (with ``model=``, a
+value given for ``env.*``, ``agent.sac.*``, ``agent.scaffold.*`` or ``agent.planner.*`` is refused). Episodes run in
 lockstep batches (one batched network call per step). The output folder gets ``evaluation.json``
 (:func:`evaluate_policy`'s result: rates with 95% Wilson intervals, mean escape time, mean reward
 per step, the planner's take-over rate) and ``episodes.csv`` (one row per seed). A folder that
@@ -69,26 +70,62 @@ def evaluate_policy(policy: Policy, cfg: Config, env_kwargs: dict,
             "env": env_kwargs}, episodes
 
 
-def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
-    """The policy to evaluate, the config to evaluate it in, and its model path.
+def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[EvaluateRun, Path | None]:
+    """The config to evaluate in (the run's own ``env.*`` for ``model=<run>``) and the model's zip, checked.
 
-    ``model=<run>``: its policy (``eval.policy``), in the command line's arena, pursuers and ratios
-    but with the run's own ``env.*``; agent=pfm: the planner.
+    A run brings its ``env.*`` and its agent's settings (``agent.sac``, ``agent.scaffold``, ``agent.planner``):
+    a value of those that differs from the schema's default, or a key among ``overridden`` (the command line's
+    keys), would be ignored, so it is refused. Raises ConfigError.
     """
     if cfg.model is None:
         if cfg.agent.name != "pfm":
             raise ConfigError("model", None, f"agent={cfg.agent.name} needs model=<a trained run folder or model.zip>")
-        return PlannerPolicy(cfg.agent.planner.build()), cfg, None
+        return cfg, None
     try:
         zip_path = model_path(cfg.model)
     except FileNotFoundError as err:
         raise ConfigError("model", cfg.model, str(err)) from None
-    trained_as = saved_agent(zip_path)
+    try:
+        trained_as = saved_agent(zip_path)
+    except Exception as err:  # a damaged or foreign zip: SB3 and zipfile raise several types
+        raise ConfigError("model", cfg.model, f"{zip_path} is not a readable SB3 model: {err}") from None
     if trained_as != cfg.agent.name:
         raise ConfigError("agent", cfg.agent.name, f"model={cfg.model} was trained as agent={trained_as}; "
                           f"evaluate it with agent={trained_as} (the name labels the results)")
     run = load_run_config(zip_path.parent)
-    return load_policy(zip_path, cfg.eval.policy, cfg.device), replace(cfg, env=run.env), str(zip_path)
+    default = EvaluateRun()
+    for section in ("env", "agent.sac", "agent.scaffold", "agent.planner"):
+        mine, schema = _section(cfg, section), _section(default, section)
+        for key, value in asdict(mine).items():
+            if value != asdict(schema)[key] or f"{section}.{key}" in overridden:
+                raise ConfigError(f"{section}.{key}", value, f"with model=, {section}.* comes from the run's own "
+                                  f"config ({section}.{key}={asdict(_section(run, section))[key]!r} there): "
+                                  "leave it out")
+    return replace(cfg, env=run.env), zip_path
+
+
+def _section(cfg, dotted: str):
+    for part in dotted.split("."):
+        cfg = getattr(cfg, part)
+    return cfg
+
+
+def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
+    """The policy to evaluate, the config to evaluate it in, and its model path.
+
+    ``model=<run>``: its policy (``eval.policy``), in the command line's arena, pursuers and ratios
+    but with the run's own ``env.*`` (:func:`resolve_model`); agent=pfm: the planner.
+    """
+    cfg, zip_path = resolve_model(cfg)
+    if zip_path is None:
+        return PlannerPolicy(cfg.agent.planner.build()), cfg, None
+    return load_policy(zip_path, cfg.eval.policy, cfg.device), cfg, str(zip_path)
+
+
+def _prepare(cfg: EvaluateRun, overrides: list[str], multirun: bool):
+    """The command line's start-up check (before Hydra starts): the model and the run's env."""
+    keys = [item.partition("=")[0].lstrip("+~") for item in overrides]
+    return resolve_model(cfg, keys)[0], []
 
 
 def write_result(result: dict, episodes: Sequence[Episode], out_dir: Path, name: str = RESULT_FILE) -> dict:
@@ -130,7 +167,7 @@ def describe(result: dict) -> str:
 
 def main() -> None:
     hydra_entry("evaluate", lambda cfg, hydra_cfg: evaluate(cfg, hydra_cfg.runtime.output_dir)["metrics"][
-        "escape_rate"])
+        "escape_rate"], _prepare)
 
 
 if __name__ == "__main__":

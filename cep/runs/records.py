@@ -11,14 +11,20 @@ from typing import Sequence
 
 
 def write_rows(rows: Sequence[dict], path: str | Path, first_fields: Sequence[str] = ()) -> None:
-    """``rows`` (dicts sharing their first row's keys) as a csv; ``first_fields`` lead the columns."""
+    """``rows`` (dicts sharing their first row's keys) as a csv; ``first_fields`` lead the columns.
+
+    Written through a temporary file renamed into place: a reader sees the old table or the new one, whole.
+    """
     if not rows:
         return
+    path = Path(path)
     fields = list(first_fields) + [k for k in rows[0] if k not in first_fields]
-    with open(path, "w", newline="") as f:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
+    os.replace(tmp, path)
 
 
 def read_rows(path: str | Path) -> list[dict]:
@@ -35,7 +41,9 @@ def read_rows(path: str | Path) -> list[dict]:
                 return v
 
     with open(path) as f:
-        return [{k: parse(v) for k, v in row.items() if v != ""} for row in csv.DictReader(f)]
+        # a short row (a truncated file) lacks cells: they are dropped like empty ones, never parsed as None
+        return [{k: parse(v) for k, v in row.items() if v not in ("", None) and k is not None}
+                for row in csv.DictReader(f)]
 
 
 def write_json(data, path: str | Path) -> Path:

@@ -7,20 +7,23 @@
     python -m cep.train resume=outputs/2026-12-13/10-00-00_train_sr2l   # continue an interrupted run
     python -m cep.train -m hydra/launcher=joblib seed=0,1 agent=iac,sr2l debug=smoke
 
-A run folder holds ``config.yaml``, ``model.zip``, ``checkpoints/`` (model, replay buffer,
-progress), ``tb/`` (TensorBoard), ``episodes.csv``, ``training_curve.png`` and ``metrics.json``
-(the final evaluation on the fixed seed bank, :func:`cep.runs.evaluate.evaluate_policy`'s schema,
-plus the training record). ``train(cfg, run_dir)`` is the library entry point; ``main`` is the thin
-Hydra layer.
+A run folder holds ``config.yaml``, ``model.zip``, ``checkpoints/`` (the last two complete
+checkpoints, :mod:`cep.runs.checkpoints`), ``tb/`` (TensorBoard), ``episodes.csv``,
+``training_curve.png``, ``train.log`` (a resumed run appends to it) and ``metrics.json`` (the
+final evaluation on the fixed seed bank, :func:`cep.runs.evaluate.evaluate_policy`'s schema,
+plus the training record; ``train.wall_s`` is the total over the run's segments).
+``train(cfg, run_dir)`` is the library entry point; ``main`` is the thin Hydra layer.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import os
 import sys
 import time
 from dataclasses import replace
+from datetime import datetime
 from pathlib import Path
 
 import gymnasium as gym
@@ -28,8 +31,10 @@ import gymnasium as gym
 import cep
 from cep.agents.policies import PlannerPolicy, trained_policy
 from cep.runs.callbacks import EpisodeLogger
-from cep.runs.checkpoints import has_checkpoint, load_model, load_progress, save_checkpoint, write_episodes
-from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entry, load_run_config, save_run_config
+from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
+    write_episodes
+from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entry, load_run_config, quote_override, \
+    save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
@@ -112,8 +117,12 @@ def _finished_metrics(cfg: TrainRun, run_dir: Path) -> dict | None:
     path = run_dir / "metrics.json"
     if not path.is_file():
         return None
-    metrics = json.loads(path.read_text())
-    if cfg.agent.name != "pfm" and (metrics.get("train") or {}).get("episodes", 0) < cfg.train.episodes:
+    try:
+        metrics = json.loads(path.read_text())
+    except (OSError, ValueError):  # written atomically, so only damaged from outside: the run is finished again
+        log.warning("%s is unreadable: finishing the run again from its checkpoint", path)
+        return None
+    if cfg.agent.name != "pfm" and ((metrics.get("train") or {}).get("episodes", 0) < cfg.train.episodes):
         return None  # a larger budget than the finished run's: resume it
     return metrics
 
@@ -121,19 +130,29 @@ def _finished_metrics(cfg: TrainRun, run_dir: Path) -> dict | None:
 def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     resuming = has_checkpoint(run_dir)
     if resuming:
-        rows, evals = load_progress(run_dir)
+        ckpt, state = latest_checkpoint(run_dir)  # the newest complete one; a ConfigError when none is
+        rows, evals = load_progress(ckpt)
         # a resumed env cannot replay the interrupted episode's exact future; it starts afresh
         venv = make_vec_env(cfg, env_kwargs, cfg.seed + 7919 * (len(rows) + 1))
-        model = load_model(model_class(cfg), run_dir, venv, device=cfg.device)
+        model = load_model(model_class(cfg), ckpt, venv, device=cfg.device)
         _attach_logger(model, run_dir)
-        log.info("resuming %s at %d episodes, %d steps", run_dir, len(rows), model.num_timesteps)
+        earlier = list(state.get("segments_wall_s") or [state.get("wall_s", 0.0)])
+        log.info("resuming %s at %d episodes, %d steps (checkpoint %s)", run_dir, len(rows), model.num_timesteps,
+                 ckpt.name)
     else:
-        rows, evals = [], []
+        rows, evals, earlier = [], [], []
         model = build_model(cfg, make_vec_env(cfg, env_kwargs, cfg.seed), run_dir)
     start = time.perf_counter()
+
+    def segments() -> list[float]:
+        """Wall time of each training segment: the earlier ones (from the checkpoint) and this one so far."""
+        return [*earlier, round(time.perf_counter() - start, 2)]
+
+    def checkpoint(m) -> Path:
+        return save_checkpoint(m, run_dir, rows, evals, segments())
+
     prior_steps = int(model.num_timesteps)
-    callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - (rows[-1]["wall_s"] if rows else 0),
-                             checkpoint=lambda m: save_checkpoint(m, run_dir, rows))
+    callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - sum(earlier), checkpoint=checkpoint)
     remaining = cfg.train.episodes - len(rows)
     if remaining > 0:
         try:
@@ -141,42 +160,78 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
             model.learn(total_timesteps=remaining * cfg.env.t_max * cfg.train.n_envs + 1, callback=callback,
                         reset_num_timesteps=not resuming, log_interval=10**9)
         except KeyboardInterrupt:
-            save_checkpoint(model, run_dir, rows)
+            checkpoint(model)
             raise Interrupted(f"interrupted after {len(rows)} episodes; checkpoint saved. "
                               f"Continue with: python -m cep.train resume={run_dir}") from None
     wall = time.perf_counter() - start
-    model.save(run_dir / "model.zip")
-    save_checkpoint(model, run_dir, rows)
+    model.save(run_dir / "model.tmp.zip")
+    os.replace(run_dir / "model.tmp.zip", run_dir / "model.zip")
+    walls = segments()
+    checkpoint(model)
     steps = int(model.num_timesteps) - prior_steps
-    info = {"episodes": len(rows), "num_timesteps": int(model.num_timesteps), "wall_s": round(wall, 2),
-            "steps_per_s": round(steps / wall, 1) if wall > 0 else None, "resumed": resuming}
+    info = {"episodes": len(rows), "num_timesteps": int(model.num_timesteps), "wall_s": round(sum(walls), 2),
+            "segments_wall_s": walls, "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
+            "resumed": resuming}
     return model, rows, info
 
 
-def resolve_resume(resume: str, overrides: list[str]) -> tuple[TrainRun, Path]:
-    """For ``resume=<run>``: that run's saved config, except a ``train.episodes`` given on this command line."""
-    run_dir = Path(resume)
+def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]:
+    """For ``resume=<run>``: that run's saved config, with ``train.episodes`` from this command line if given.
+
+    Any other override would be ignored, so it is refused; so is a budget below the checkpoint's episodes.
+    """
+    run_dir = Path(cfg.resume)
     try:
         old = load_run_config(run_dir)
     except ConfigError as err:
-        raise ConfigError("resume", resume, str(err)) from None
-    if not has_checkpoint(run_dir):
-        raise ConfigError("resume", resume, f"no checkpoint in {run_dir / 'checkpoints'}")
-    ignored = []
+        raise ConfigError("resume", cfg.resume, f"{err.name}={err.value}: {err.allowed}") from None
+    _, state = latest_checkpoint(run_dir)
+    episodes = old.train.episodes
     for item in overrides:
-        if item.startswith("train.episodes="):
-            old = replace(old, train=replace(old.train, episodes=int(item.split("=", 1)[1])))
-        elif not item.startswith(("resume=", "hydra")):
-            ignored.append(item)
-    if ignored:
-        log.warning("resume: the run's saved config is used; ignoring %s (only train.episodes may change)", ignored)
-    return replace(old, resume=str(run_dir)), run_dir
+        key, _, value = item.partition("=")
+        key = key.lstrip("+~")
+        if key == "resume" or (key.startswith("hydra") and key != "hydra.run.dir"):
+            continue
+        if key == "train.episodes":
+            episodes = cfg.train.episodes
+            continue
+        reason = ("resume= continues the run in its own folder" if key == "hydra.run.dir" else
+                  "resume= continues the run with its saved config: only train.episodes may change")
+        raise ConfigError(key, _typed(cfg, key, value), reason)
+    if episodes < state["episodes"]:
+        raise ConfigError("train.episodes", episodes, f"the run's checkpoint already holds {state['episodes']} "
+                          f"episodes: give train.episodes >= {state['episodes']}")
+    resumed = replace(old, train=replace(old.train, episodes=episodes), resume=str(run_dir))
+    return resumed.check(), run_dir
+
+
+def _typed(cfg, key: str, text: str):
+    """The composed value of ``key`` (for a message), or the text of the override where it is not a leaf."""
+    try:
+        for part in key.split("."):
+            cfg = getattr(cfg, part)
+    except AttributeError:
+        return text
+    return text if hasattr(cfg, "__dataclass_fields__") else cfg
+
+
+def _prepare(cfg: TrainRun, overrides: list[str], multirun: bool):
+    """The command line's start-up check (before Hydra starts): a resumed run's config, and its folder as
+    Hydra's run folder, so that its log appends to the run's own train.log."""
+    if cfg.resume is None:
+        return cfg, []
+    if multirun:
+        raise ConfigError("resume", cfg.resume, "continues one run: it cannot be part of a multirun (-m)")
+    cfg, run_dir = resolve_resume(cfg, overrides)
+    stamp = datetime.now().strftime("%Y-%m-%d_%H-%M-%S")
+    return cfg, [f"hydra.run.dir={quote_override(run_dir)}",
+                 f"hydra.output_subdir={quote_override(f'.hydra/resume_{stamp}')}"]
 
 
 def _task(cfg: TrainRun, hydra_cfg) -> float:
     run_dir = Path(hydra_cfg.runtime.output_dir)
     if cfg.resume:
-        cfg, run_dir = resolve_resume(cfg.resume, list(hydra_cfg.overrides.task))
+        cfg, run_dir = resolve_resume(cfg, list(hydra_cfg.overrides.task))
     try:
         metrics = train(cfg, run_dir)
     except Interrupted as err:
@@ -186,7 +241,7 @@ def _task(cfg: TrainRun, hydra_cfg) -> float:
 
 
 def main() -> None:
-    hydra_entry("train", _task)
+    hydra_entry("train", _task, _prepare)
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 """Confinement arenas: named shapes, vertex lists and files, validated into shapely polygons.
 
 Geometry only (shapely + numpy); nothing here knows about pymunk. Every arena is checked
-before use and refused with a ``ValueError`` that names the problem; nothing is repaired.
+before use and refused with a ``ValueError`` that names the problem; nothing is repaired. A bad
+parameter (a builder's argument, a file path) is a :class:`cep.sim.checks.ParameterError` named by
+that parameter; a bad polygon is a ``ValueError`` that says what is wrong with it.
 """
 
 from __future__ import annotations
@@ -19,26 +21,49 @@ from shapely.validation import explain_validity
 
 from cep.sim import checks
 
+#: the most vertices (edges) an arena may have, whatever its kind: every edge is a pymunk segment and every
+#: boundary ray and nearest-point query tests every edge each step (~3.4 ms a step at 10,000 edges vs ~0.5 ms
+#: at 64); a circle of 10,000 sides differs from a true circle by under 1e-7 of its radius
+MAX_VERTICES = 10_000
+#: the largest arena file read: 10,000 vertices of WKT or GeoJSON take well under 1 MB
+MAX_FILE_BYTES = 16 * 2**20
+
+
+def _center(center: Any, name: str = "center") -> tuple[float, float]:
+    """A point ``[x, y]`` of two finite numbers (ints or floats)."""
+    ok = not isinstance(center, (str, bytes, Mapping)) and hasattr(center, "__len__") and len(center) == 2
+    if ok:
+        try:
+            for c in center:
+                checks.number(name, c)
+        except checks.ParameterError:
+            ok = False
+    checks.require(ok, name, center, "must be two finite numbers [x, y]")
+    return float(center[0]), float(center[1])
+
+
 def rectangle(width: float = 200.0, height: float = 200.0, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """An axis-aligned ``width`` x ``height`` rectangle centred on ``center`` (the paper's arena)."""
     checks.positive("width", width)
     checks.positive("height", height)
-    cx, cy = center
+    cx, cy = _center(center)
     return box(cx - width / 2, cy - height / 2, cx + width / 2, cy + height / 2)
 
 
 def regular_polygon(n_sides: int, radius: float, center: Sequence[float] = (0.0, 0.0),
                     rotation: float = 0.0) -> Polygon:
     """A regular ``n_sides``-gon with circumradius ``radius``; a first vertex at angle ``rotation``."""
-    checks.integer("n_sides", n_sides, low=3)
+    checks.integer("n_sides", n_sides, low=3, high=MAX_VERTICES)
     checks.positive("radius", radius)
+    checks.number("rotation", rotation)
+    cx, cy = _center(center)
     angles = rotation + 2 * math.pi * np.arange(int(n_sides)) / int(n_sides)
-    return Polygon(np.column_stack([center[0] + radius * np.cos(angles), center[1] + radius * np.sin(angles)]))
+    return Polygon(np.column_stack([cx + radius * np.cos(angles), cy + radius * np.sin(angles)]))
 
 
 def circle(radius: float = 100.0, resolution: int = 64, center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """A circular confinement (Li 2016) as a regular polygon with ``resolution`` sides."""
-    checks.integer("resolution", resolution, low=3)
+    checks.integer("resolution", resolution, low=3, high=MAX_VERTICES)
     return regular_polygon(resolution, radius, center)
 
 
@@ -47,7 +72,7 @@ def l_shape(size: float = 200.0, notch: float = 80.0, center: Sequence[float] = 
     checks.positive("size", size)
     checks.number("notch", notch, low=0.0, high=size, low_open=True, high_open=True)
     h = size / 2
-    cx, cy = center
+    cx, cy = _center(center)
     pts = [(-h, -h), (h, -h), (h, h - notch), (h - notch, h - notch), (h - notch, h), (-h, h)]
     return Polygon([(cx + x, cy + y) for x, y in pts])
 
@@ -55,17 +80,21 @@ def l_shape(size: float = 200.0, notch: float = 80.0, center: Sequence[float] = 
 def star(n_points: int = 5, outer_radius: float = 110.0, inner_radius: float = 55.0,
          center: Sequence[float] = (0.0, 0.0)) -> Polygon:
     """A star with ``n_points`` tips at ``outer_radius`` and notches at ``inner_radius`` (non-convex)."""
-    checks.integer("n_points", n_points, low=3)
+    checks.integer("n_points", n_points, low=3, high=MAX_VERTICES // 2)
     checks.positive("outer_radius", outer_radius)
     checks.number("inner_radius", inner_radius, low=0.0, high=outer_radius, low_open=True, high_open=True)
+    cx, cy = _center(center)
     k = np.arange(2 * int(n_points))
     radii = np.where(k % 2 == 0, outer_radius, inner_radius)
     angles = math.pi / 2 + math.pi * k / int(n_points)
-    return Polygon(np.column_stack([center[0] + radii * np.cos(angles), center[1] + radii * np.sin(angles)]))
+    return Polygon(np.column_stack([cx + radii * np.cos(angles), cy + radii * np.sin(angles)]))
 
 
 def from_vertices(vertices: Sequence[Sequence[float]]) -> Polygon:
-    """A polygon from a plain list of ``[x, y]`` vertices (closing vertex optional)."""
+    """A polygon from a plain list of ``[x, y]`` vertices (closing vertex optional; ints or floats)."""
+    if isinstance(vertices, Sequence) and len(vertices) > MAX_VERTICES + 1:
+        raise checks.ParameterError("vertices", f"<{len(vertices)} vertices>",
+                                    f"at most {MAX_VERTICES} vertices (MAX_VERTICES: each edge costs every step)")
     try:
         pts = np.asarray(vertices, dtype=float)
     except (TypeError, ValueError) as err:
@@ -76,6 +105,9 @@ def from_vertices(vertices: Sequence[Sequence[float]]) -> Polygon:
         raise ValueError("arena vertices contain non-finite coordinates (NaN or inf)")
     if len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
+    if len(pts) > MAX_VERTICES:
+        raise checks.ParameterError("vertices", f"<{len(pts)} vertices>",
+                                    f"at most {MAX_VERTICES} vertices (MAX_VERTICES: each edge costs every step)")
     if len(np.unique(pts, axis=0)) < 3:
         raise ValueError(f"arena needs at least 3 distinct vertices, got {len(np.unique(pts, axis=0))}")
     poly = Polygon(pts)
@@ -84,36 +116,67 @@ def from_vertices(vertices: Sequence[Sequence[float]]) -> Polygon:
 
 
 def from_file(path: str | Path) -> Polygon:
-    """A polygon from a WKT file (``.wkt``/``.txt``) or a GeoJSON file (geometry, Feature or FeatureCollection)."""
+    """A polygon from a WKT file (``.wkt``/``.txt``) or a GeoJSON file (geometry, Feature or FeatureCollection).
+
+    Every problem of the file (missing, a folder, not text, unreadable, not one hole-free polygon) is a
+    :class:`cep.sim.checks.ParameterError` named ``path`` that names the file.
+    """
+    if not isinstance(path, (str, Path)) or not str(path):
+        raise checks.ParameterError("path", path, "must be the path of a .wkt or .geojson file")
     path = Path(path)
+
+    def refuse(problem: str):
+        raise checks.ParameterError("path", str(path), problem)
+
+    if not path.exists():
+        refuse("arena file not found (no such file)")
+    if path.is_dir():
+        refuse("is a folder: give the .wkt or .geojson file inside it")
     if not path.is_file():
-        raise ValueError(f"arena file not found: {path}")
-    text = path.read_text()
+        refuse("is not a regular file")
+    if path.stat().st_size > MAX_FILE_BYTES:
+        refuse(f"is {path.stat().st_size} bytes: an arena file is at most {MAX_FILE_BYTES} bytes "
+               f"(at most {MAX_VERTICES} vertices)")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        refuse("is not a text file (utf-8): an arena file is WKT or GeoJSON text")
+    except OSError as err:
+        refuse(f"cannot be read: {err.strerror or err}")
     if path.suffix.lower() in (".json", ".geojson"):
         try:
             data = json.loads(text)
         except json.JSONDecodeError as err:
-            raise ValueError(f"arena file {path} is not valid GeoJSON: {err}") from None
+            refuse(f"is not valid GeoJSON: {err}")
+        if not isinstance(data, dict):
+            refuse(f"is not valid GeoJSON: the file holds a JSON {type(data).__name__}, not an object "
+                   "(a Polygon geometry, a Feature or a FeatureCollection)")
         if data.get("type") == "FeatureCollection":
-            if len(data.get("features", [])) != 1:
-                raise ValueError(f"arena file {path}: a FeatureCollection must hold exactly one feature")
-            data = data["features"][0]
-        if data.get("type") == "Feature":
+            features = data.get("features")
+            if not isinstance(features, list) or len(features) != 1:
+                refuse("a FeatureCollection must hold exactly one feature")
+            data = features[0]
+        if isinstance(data, dict) and data.get("type") == "Feature":
             data = data.get("geometry") or {}
+        if not isinstance(data, dict):
+            refuse(f"is not valid GeoJSON: a geometry must be an object, got a {type(data).__name__}")
         try:
             geom = shape(data)
         except Exception as err:  # shapely raises several types for malformed GeoJSON
-            raise ValueError(f"arena file {path}: cannot read the geometry: {err}") from None
+            refuse(f"cannot read the GeoJSON geometry: {err}")
     else:
         try:
             geom = shapely.from_wkt(text.strip())
         except shapely.errors.GEOSException as err:
-            raise ValueError(f"arena file {path} is not valid WKT: {err}") from None
-    if geom.geom_type != "Polygon":
-        raise ValueError(f"arena file {path} must hold one Polygon, found a {geom.geom_type}")
+            refuse(f"is not valid WKT: {err}")
+    if geom is None or geom.geom_type != "Polygon":
+        refuse(f"must hold one Polygon, found a {getattr(geom, 'geom_type', 'nothing')}")
     if len(geom.interiors):
-        raise ValueError(f"arena file {path}: polygons with holes are not supported")
-    return from_vertices(list(geom.exterior.coords))
+        refuse(f"the polygon has {len(geom.interiors)} hole(s): arenas with holes are not supported")
+    try:
+        return from_vertices(list(geom.exterior.coords))
+    except ValueError as err:
+        refuse(str(err))
 
 
 def build_polygon(spec: str | Polygon | Sequence[Sequence[float]] | Mapping[str, Any]) -> Polygon:
@@ -123,7 +186,11 @@ def build_polygon(spec: str | Polygon | Sequence[Sequence[float]] | Mapping[str,
     ``"circle"``, ``"l_shape"``, ``"star"``); or a mapping ``{"kind": <one of ARENA_KINDS>, **params}``.
     """
     if isinstance(spec, Polygon):
+        if len(spec.interiors):  # the env would silently lose the hole: refuse it, as a file with a hole is
+            raise ValueError(f"arena polygon has {len(spec.interiors)} hole(s): arenas with holes are not supported")
         poly = from_vertices(list(spec.exterior.coords))
+    elif isinstance(spec, shapely.Geometry):
+        raise ValueError(f"arena must be a shapely Polygon, got a {spec.geom_type}")
     elif isinstance(spec, str):
         if spec not in PRESETS:
             raise ValueError(f"unknown arena {spec!r}; presets are {sorted(PRESETS)}")
@@ -188,9 +255,7 @@ class Arena:
     @classmethod
     def build(cls, spec: Any, start_center: Sequence[float] = (0.0, 0.0), start_size: float = 20.0) -> "Arena":
         poly = build_polygon(spec)
-        start_center = tuple(float(c) for c in start_center)
-        if len(start_center) != 2 or not all(math.isfinite(c) for c in start_center):
-            raise ValueError(f"start_center must be two finite numbers, got {start_center!r}")
+        start_center = _center(start_center, "start_center")
         checks.positive("start_size", start_size)
         cx, cy = start_center
         start = box(cx - start_size / 2, cy - start_size / 2, cx + start_size / 2, cy + start_size / 2)
@@ -215,6 +280,8 @@ class Arena:
             shapely.prepare(region)
             self._regions[clearance] = region
         x0, y0, x1, y1 = region.bounds
+        if region.area < _MIN_ACCEPTANCE * (x1 - x0) * (y1 - y0):
+            return _sample_in_triangles(rng, region, n)
         out = np.empty((0, 2))
         while len(out) < n:  # rejection sampling, vectorised; the acceptance rate is the area ratio
             batch = rng.uniform((x0, y0), (x1, y1), size=(max(2 * (n - len(out)), 16), 2))
@@ -224,3 +291,21 @@ class Arena:
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
         x0, y0, x1, y1 = self.start.bounds
         return rng.uniform((x0, y0), (x1, y1))
+
+
+#: below this ratio of the pursuers' region to its bounding box (a thin sliver: pursuers nearly as wide as the
+#: arena), rejection sampling would take millions of draws; the region is sampled through its triangles instead
+_MIN_ACCEPTANCE = 0.01
+
+
+def _sample_in_triangles(rng: np.random.Generator, region, n: int) -> np.ndarray:
+    """``n`` points uniform in a polygonal ``region``: a triangle drawn by area, then a point uniform in it."""
+    triangles = [t for t in shapely.get_parts(shapely.constrained_delaunay_triangles(region)) if t.area > 0]
+    corners = np.array([np.asarray(t.exterior.coords)[:3] for t in triangles])  # (T, 3, 2)
+    areas = np.array([t.area for t in triangles])
+    pick = rng.choice(len(triangles), size=n, p=areas / areas.sum())
+    u, v = rng.uniform(size=(2, n))
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    a, b, c = corners[pick, 0], corners[pick, 1], corners[pick, 2]
+    return a + u[:, None] * (b - a) + v[:, None] * (c - a)

@@ -27,13 +27,18 @@ def require(ok: bool, name: str, value: Any, allowed: str) -> None:
         raise ParameterError(name, value, allowed)
 
 
+def _bound(x) -> str:
+    """A bound as written: an integer exactly (2^32 - 1 is 4294967295, not 4.29497e+09), a float shortest."""
+    return str(x) if isinstance(x, Integral) else f"{x:g}"
+
+
 def _range_text(low, high, low_open, high_open) -> str:
     if low is not None and high is not None:
-        return f"in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+        return f"in {'(' if low_open else '['}{_bound(low)}, {_bound(high)}{')' if high_open else ']'}"
     if low is not None:
-        return f"{'>' if low_open else '>='} {low:g}"
+        return f"{'>' if low_open else '>='} {_bound(low)}"
     if high is not None:
-        return f"{'<' if high_open else '<='} {high:g}"
+        return f"{'<' if high_open else '<='} {_bound(high)}"
     return ""
 
 

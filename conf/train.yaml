@@ -9,6 +9,7 @@ defaults:
   - ratios: null
   - experiment: null
   - debug: null
+  - override hydra/help: cep_train
 
 hydra:
   job:

@@ -514,13 +514,7 @@ class EvaluateRun(Config):
             return "cep.evaluate plays the seed bank eval.seed + k: set eval.seed"
         if key.startswith(("agent.sac.", "train.")):
             return "cep.evaluate trains nothing"
-        if self.model is not None and key.startswith(RUN_SECTIONS):
-            return f"with model=, {key.rsplit('.', 1)[0]}.* comes from the run's own config"
-        return None
-
-
-#: what an evaluated run brings with it: cep.evaluate model=<run> refuses other values for these
-RUN_SECTIONS = ("env.", "agent.sac.", "agent.scaffold.", "agent.planner.")
+        return None  # with model=, env.* and the agent's settings are refused by cep.runs.evaluate.resolve_model
 
 
 #: env keyword -> the config key it comes from, for the start-up check's messages
@@ -668,6 +662,9 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
     """Hydra's composition error (several lines, a traceback hint) as one ConfigError naming the key."""
     from hydra.errors import MissingConfigException, OverrideParseException
 
+    null = _null_group(overrides)
+    if null is not None:
+        return null
     typed = _override_text(overrides)
     text = str(err)
     first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
@@ -679,6 +676,11 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
         return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
                            f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
     cause = err.__cause__
+    in_file = re.match(r"In '([\w/]+)/(\w+)': (.*)", first)  # an option of a group that cannot compose here
+    if in_file and in_file.group(1) in _groups():
+        detail = next((line.strip() for line in text.splitlines()[1:] if line.strip()), in_file.group(3))
+        return ConfigError(in_file.group(1), in_file.group(2), f"this option does not compose with this command: "
+                           f"{detail}")
     full_key = getattr(cause, "full_key", None)
     if full_key:
         key = re.sub(r"\[\d+\]$", "", full_key)
@@ -703,15 +705,17 @@ def hydra_errors(overrides: Sequence[str]):
         raise _hydra_error(err, overrides) from None
 
 
-def _refuse_null_groups(overrides: Sequence[str]) -> None:
+def _null_group(overrides: Sequence[str]) -> ConfigError | None:
+    """``group=null`` (Hydra: "Config group override must be a string or a list") as a ConfigError, if given."""
     groups = _groups()
     for item in overrides:
         key, _, value = item.partition("=")
         group = key.lstrip("+~").split("@")[0]
         if value == "null" and (group in groups or "/" in group):
             options = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
-            raise ConfigError(group, "null", f"a config group takes one of its options ({', '.join(options)}); "
-                              "leave it out for its default")
+            return ConfigError(group, "null", f"must be one of {', '.join(options)}: a config group takes one of "
+                               "its options; leave it out for its default")
+    return None
 
 
 def _sweep_jobs(base, loader) -> list[list[str]]:
@@ -720,7 +724,8 @@ def _sweep_jobs(base, loader) -> list[list[str]]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from omegaconf import OmegaConf
 
-    params = OmegaConf.to_container(base.hydra.sweeper.get("params") or {})
+    params = base.hydra.sweeper.get("params")
+    params = OmegaConf.to_container(params) if params is not None else {}
     arguments = [f"{k}={v}" for k, v in params.items()] + list(base.hydra.overrides.task)
     parsed = OverridesParser.create(config_loader=loader).parse_overrides(arguments)
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
@@ -741,7 +746,6 @@ def precheck(config_name: str, overrides: Sequence[str], multirun: bool = False,
     from omegaconf import open_dict
 
     overrides = list(overrides)
-    _refuse_null_groups(overrides)
     register_configs()
     extra: list[str] = []
     with initialize_config_module(config_module=CONF_PACKAGE, version_base="1.3"):

@@ -27,7 +27,8 @@ from typing import Sequence
 import numpy as np
 
 from cep.agents.policies import PlannerPolicy, Policy, load_policy, model_path, saved_agent
-from cep.runs.config import Config, ConfigError, EvaluateRun, check_environment, hydra_entry, load_run_config
+from cep.runs.config import Config, ConfigError, EvaluateRun, check_environment, hydra_entry, load_run_config, \
+    precheck
 from cep.runs.episodes import Episode, run_episodes, seed_bank
 from cep.runs.records import write_json, write_rows
 from cep.runs.stats import wilson_interval
@@ -163,6 +164,11 @@ def describe(result: dict) -> str:
             f"escape {m['escape_rate']:.3f} [{m['escape_rate_ci95'][0]:.3f}, {m['escape_rate_ci95'][1]:.3f}], "
             f"capture {m['capture_rate']:.3f}, time-out {m['timeout_rate']:.3f}; escape time {time_s} steps"
             f"{takeover} ({m['episodes']} episodes, {result['wall_s']} s)")
+
+
+def check_command(overrides: list[str], multirun: bool = False) -> list[str]:
+    """What ``python -m cep.evaluate <overrides>`` checks before Hydra starts (ConfigError on a bad value)."""
+    return precheck("evaluate", overrides, multirun, _prepare)
 
 
 def main() -> None:

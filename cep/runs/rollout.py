@@ -81,10 +81,16 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
 
     if args.model:
-        from cep.runs.config import load_run_config
+        from cep.runs.config import ConfigError, load_run_config
 
-        env_kwargs = load_run_config(args.model.parent).env_kwargs()
-        policy = load_policy(args.model, args.policy)
+        try:
+            env_kwargs = load_run_config(args.model.parent).env_kwargs()
+        except ConfigError as err:  # a model.zip outside its run folder, or a damaged config.yaml
+            parser.error(f"argument --model: {err}")
+        try:
+            policy = load_policy(args.model, args.policy)
+        except Exception as err:  # a damaged or foreign zip: SB3 and zipfile raise several types
+            parser.error(f"argument --model: {args.model} is not a readable SB3 model: {err}")
     else:
         env_kwargs = {"arena": "rect200", "n_pursuers": 30}
         policy = PlannerPolicy(PotentialField())

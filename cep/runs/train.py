@@ -33,8 +33,8 @@ from cep.agents.policies import PlannerPolicy, trained_policy
 from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
     write_episodes
-from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entry, load_run_config, quote_override, \
-    save_run_config
+from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entry, load_run_config, precheck, \
+    quote_override, save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
@@ -238,6 +238,11 @@ def _task(cfg: TrainRun, hydra_cfg) -> float:
         print(f"cep: {err}", file=sys.stderr)
         sys.exit(130)
     return metrics["metrics"]["escape_rate"]
+
+
+def check_command(overrides: list[str], multirun: bool = False) -> list[str]:
+    """What ``python -m cep.train <overrides>`` checks before Hydra starts (ConfigError on a bad value)."""
+    return precheck("train", overrides, multirun, _prepare)
 
 
 def main() -> None:

@@ -60,22 +60,26 @@ class Boundary:
 
 
 @njit(cache=True)
+def _crossing(ox, oy, dx, dy, ax, ay, ex, ey):
+    """(t, u) where origin + t*d meets edge a + u*e; (nan, nan) when parallel.
+
+    t = cross(w, e) / cross(d, e), u = cross(w, d) / cross(d, e), w = a - origin.
+    """
+    denom = dx * ey - dy * ex
+    if denom == 0.0:
+        return np.nan, np.nan
+    wx, wy = ax - ox, ay - oy
+    return (wx * ey - wy * ex) / denom, (wx * dy - wy * dx) / denom
+
+
+@njit(cache=True)
 def ray_ranges(ox, oy, dirs, a, e, out):
     """out[k]: distance from (ox, oy) along unit ray dirs[k] to the first edge crossing; 0 when none."""
-    # origin + t*d = a_j + u*e_j  =>  t = cross(w, e) / cross(d, e),  u = cross(w, d) / cross(d, e),  w = a_j - origin
     for k in range(dirs.shape[0]):
-        dx, dy = dirs[k, 0], dirs[k, 1]
         best = np.inf
         for j in range(a.shape[0]):
-            denom = dx * e[j, 1] - dy * e[j, 0]
-            if denom == 0.0:
-                continue
-            wx, wy = a[j, 0] - ox, a[j, 1] - oy
-            t = (wx * e[j, 1] - wy * e[j, 0]) / denom
-            if t < 0.0 or t >= best:
-                continue
-            u = (wx * dy - wy * dx) / denom
-            if 0.0 <= u <= 1.0:
+            t, u = _crossing(ox, oy, dirs[k, 0], dirs[k, 1], a[j, 0], a[j, 1], e[j, 0], e[j, 1])
+            if 0.0 <= t < best and 0.0 <= u <= 1.0:  # nan (parallel) fails every comparison
                 best = t
         out[k] = best if best < np.inf else 0.0
 
@@ -110,12 +114,7 @@ def path_leaves(px, py, qx, qy, a, e, inv_ee):
     cuts[n] = 0.0
     n += 1
     for j in range(a.shape[0]):
-        denom = dx * e[j, 1] - dy * e[j, 0]
-        if denom == 0.0:
-            continue
-        wx, wy = a[j, 0] - px, a[j, 1] - py
-        s = (wx * e[j, 1] - wy * e[j, 0]) / denom
-        u = (wx * dy - wy * dx) / denom
+        s, u = _crossing(px, py, dx, dy, a[j, 0], a[j, 1], e[j, 0], e[j, 1])
         if 0.0 < s < 1.0 and 0.0 <= u <= 1.0:
             cuts[n] = s
             n += 1

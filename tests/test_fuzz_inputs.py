@@ -16,8 +16,8 @@ draws and prints the counts.
 
 from __future__ import annotations
 
-import copy
 import math
+import pickle
 import signal
 import sys
 import time
@@ -125,18 +125,22 @@ GOOD = {
     "arena.vertices": st.sampled_from(["[[-100,-80],[120,-80],[60,90],[-90,100]]", "[[-50,-50],[50,-50],[0,60]]",
                                        "[[0,0],[10,10],[10,0],[0,10]]", "[[-60,-60],[60.5,-60],[60,60],[-60,60]]"]),
 }
-GROUPS = {"arena": ["rect200", "circle", "l_shape", "star", "hexagon", "vertices"], "agent": ["iac", "sr2l", "pfm"],
-          "ratios": ["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"], "debug": ["smoke"]}
+#: the groups drawn (each combination is composed by Hydra once: ~0.3 s); ratios are drawn as their two keys
+GROUPS = {"arena": ["rect200", "circle", "l_shape", "star", "hexagon", "vertices"], "agent": ["iac", "sr2l", "pfm"]}
+#: every group compose_fast recognises
+ALL_GROUPS = {**GROUPS, "ratios": ["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"], "debug": ["smoke"]}
 STRANGE = ["+foo=1", "+env.bar=2", "agent.sac.bta=3", "~pursuers", "~env.dt", "+pursuers=5", "arena.path=x.wkt",
            "resume=/nonexistent/run", "arena=null", "agent=null", "arena=nowhere", "pursuers", "=5", "++seed=3"]
 
 
 @st.composite
 def override_sets(draw) -> list[str]:
-    """0-3 group choices, 0-5 key overrides (a good value in 3 of 4 draws), sometimes a strange override."""
+    """Group choices (each in 1 of 3 draws), 0-5 key overrides (a good value in 3 of 4 draws), sometimes a
+    strange override."""
     overrides = []
-    for group in draw(st.lists(st.sampled_from(sorted(GROUPS)), max_size=3, unique=True)):
-        overrides.append(f"{group}={draw(st.sampled_from(GROUPS[group]))}")
+    for group in sorted(GROUPS):
+        if draw(st.integers(0, 2)) == 0:
+            overrides.append(f"{group}={draw(st.sampled_from(GROUPS[group]))}")
     for key in draw(st.lists(st.sampled_from(sorted(GOOD)), max_size=5, unique=True)):
         if draw(st.integers(0, 3)) > 0:
             value = draw(GOOD[key])
@@ -155,14 +159,15 @@ KEYS = schema_keys() | {"arena", "agent", "ratios", "run folder", "overrides"}
 
 
 def _base(groups: tuple[str, ...]):
-    """Hydra's composition of the group choices (cached)."""
+    """Hydra's composition of the group choices (cached, pickled: a copy costs ~1 ms)."""
+    groups = tuple(sorted(groups))
     if groups not in _BASES:
         from hydra import compose, initialize_config_module
 
         register_configs()
         with initialize_config_module(config_module=CONF_PACKAGE, version_base="1.3"):
-            _BASES[groups] = compose("train", overrides=list(groups))
-    return _BASES[groups]
+            _BASES[groups] = pickle.dumps(compose("train", overrides=list(groups)))
+    return pickle.loads(_BASES[groups])
 
 
 def compose_fast(overrides: list[str]):
@@ -172,10 +177,10 @@ def compose_fast(overrides: list[str]):
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from omegaconf import OmegaConf
 
-    groups = tuple(o for o in overrides if o.partition("=")[0] in GROUPS)
+    groups = tuple(o for o in overrides if o.partition("=")[0] in ALL_GROUPS)
     keys = [o for o in overrides if o not in groups]
     with hydra_errors(overrides):
-        cfg = copy.deepcopy(_base(groups))
+        cfg = _base(groups)
         OmegaConf.set_struct(cfg, True)
         ConfigLoaderImpl._apply_overrides_to_config(OverridesParser.create().parse_overrides(keys), cfg)
     return cfg

@@ -81,12 +81,33 @@ def _refusal(command: str, entry: str = "train") -> ConfigError:
     return err.value
 
 
+def _given(command: str, key: str):
+    """The value ``command`` gives ``key``, as Hydra parses it (None for a deletion or a sweep)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    for override in OverridesParser.create().parse_overrides(command.split()):
+        if override.key_or_group == key and not override.is_delete() and not override.is_sweep_override():
+            value = override.value()
+            return "null" if value is None else value
+    return None
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool):
+        return float(a) == float(b) or (np.isnan(a) and np.isnan(b))
+    return str(a) == str(b)
+
+
 @pytest.mark.parametrize("command, key", REFUSED)
 def test_each_reported_value_is_refused_by_its_key_in_one_line(command, key):
     start = time.perf_counter()
     err = _refusal(command)
     assert err.name == key, str(err)
     assert str(err).startswith(f"{key}=") and "\n" not in str(err)
+    given = _given(command, key)
+    assert given is None or _same(err.value, given), (err.value, given)  # the value as given, not another
     assert time.perf_counter() - start < 30  # refused at start-up: no hang, nothing large allocated
 
 

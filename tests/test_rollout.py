@@ -35,3 +35,41 @@ def test_bad_arguments_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
         main(argv + ["--out", str(tmp_path)])
     assert err.value.code == 2
     assert message in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def untrained_run(tmp_path_factory, smoke):
+    """A run folder (config.yaml + an untrained SR2L model.zip): enough for the command to load and play it."""
+    from cep.runs.config import save_run_config
+    from cep.runs.train import build_model, make_vec_env
+
+    run = tmp_path_factory.mktemp("rollout") / "run"
+    run.mkdir()
+    cfg = smoke("env.t_max=30")
+    save_run_config(cfg, run / "config.yaml")
+    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
+    return run
+
+
+@pytest.mark.parametrize("which", ["folder", "zip"])
+def test_a_run_folder_or_its_zip_is_played(untrained_run, which, tmp_path):
+    model = untrained_run if which == "folder" else untrained_run / "model.zip"
+    outcome = main(["--model", str(model), "--pursuers", "3", "--out", str(tmp_path)])
+    assert outcome["steps"] <= 30 and (tmp_path / "episode.gif").is_file()
+
+
+def test_a_model_outside_its_run_folder_or_a_damaged_one_is_one_line(untrained_run, tmp_path, capsys):
+    import shutil
+
+    loose = tmp_path / "loose.zip"
+    shutil.copy(untrained_run / "model.zip", loose)
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    shutil.copy(untrained_run / "config.yaml", damaged / "config.yaml")
+    (damaged / "model.zip").write_bytes(b"not a zip")
+    for model, message in ((loose, "not a cep run folder"), (damaged, "not a readable SB3 model")):
+        with pytest.raises(SystemExit) as err:
+            main(["--model", str(model), "--out", str(tmp_path / "out")])
+        assert err.value.code == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert message in lines[-1] and "Traceback" not in "\n".join(lines)

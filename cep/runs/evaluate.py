@@ -93,7 +93,10 @@ def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[Eva
     if trained_as != cfg.agent.name:
         raise ConfigError("agent", cfg.agent.name, f"model={cfg.model} was trained as agent={trained_as}; "
                           f"evaluate it with agent={trained_as} (the name labels the results)")
-    run = load_run_config(zip_path.parent)
+    try:
+        run = load_run_config(zip_path.parent)
+    except ConfigError as err:  # a model.zip outside its run folder: its env and agent settings are unknown
+        raise ConfigError("model", cfg.model, f"{err.name}={err.value}: {err.allowed}") from None
     default = EvaluateRun()
     for section in ("env", "agent.sac", "agent.scaffold", "agent.planner"):
         mine, schema = _section(cfg, section), _section(default, section)

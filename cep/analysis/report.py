@@ -108,7 +108,8 @@ def table1_counts(rows: list[dict], agent: str, versus: str = "pfm") -> dict:
     """Of the cells evaluated for ``agent``: how many meet the paper, are at or above ``versus``, and have a mean
     escape time at or below the paper's."""
     ours = [r for r in rows if r["agent"] == agent and "escape_pct" in r]
-    other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == versus}
+    other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows
+             if r["agent"] == versus and "escape_pct" in r}
     at_or_above = [r for r in ours if (r["speed_ratio"], r["sensing_ratio"], r["pursuers"]) in other
                    and r["escape_pct"] >= other[(r["speed_ratio"], r["sensing_ratio"], r["pursuers"])]["escape_pct"]]
     return {"cells": len(ours), "meets_paper": sum(meets_paper(r) for r in ours),

@@ -62,6 +62,17 @@ env:
   reward_sign: -1.0
   escape_bonus: 0.0
   capture_penalty: 0.0
+eval:
+  episodes: 200
+  seed: 1000000
+  batch: 64
+  policy: deployed
+pursuers: 30
+seed: 0
+speed_ratio: 1.5
+sensing_ratio: 1.5
+torch_threads: 1
+device: cpu
 train:
   episodes: 100
   checkpoint_every: 25
@@ -69,15 +80,4 @@ train:
   progress_bar: true
   eval_every: 0
   eval_episodes: 50
-eval:
-  episodes: 200
-  seed: 1000000
-  batch: 64
-pursuers: 30
-seed: 0
-speed_ratio: 1.5
-sensing_ratio: 1.5
-torch_threads: 1
-device: cpu
 resume: null
-model: null

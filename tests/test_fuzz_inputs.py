@@ -44,6 +44,10 @@ BAD_OTHER = ["abc", "null", "true", "false", "[]", "[1]", "[nan,0]", "[1,2,3]", 
              "auto_nan", "auto_-1", "autox", "[[1,2]]", "x y", "[1,", "${foo}", "cuda", "cuda:7", "mps"]
 
 
+WIDE = st.floats(-15, 15).map(lambda e: 10.0**e) | st.integers(1, 10**15)
+WIDE = WIDE.map(repr)
+
+
 def _float(lo: float, hi: float):
     return st.floats(lo, hi, allow_nan=False).map(lambda x: repr(float(x)))
 
@@ -135,15 +139,18 @@ STRANGE = ["+foo=1", "+env.bar=2", "agent.sac.bta=3", "~pursuers", "~env.dt", "+
 
 @st.composite
 def override_sets(draw) -> list[str]:
-    """Group choices (each in 1 of 3 draws), 0-5 key overrides (a good value in 3 of 4 draws), sometimes a
-    strange override."""
+    """Group choices (each in 1 of 3 draws), 0-5 key overrides (a good value in 5 of 8 draws, any magnitude in 1
+    of 8, a bad one in 2 of 8), sometimes a strange override."""
     overrides = []
     for group in sorted(GROUPS):
         if draw(st.integers(0, 2)) == 0:
             overrides.append(f"{group}={draw(st.sampled_from(GROUPS[group]))}")
     for key in draw(st.lists(st.sampled_from(sorted(GOOD)), max_size=5, unique=True)):
-        if draw(st.integers(0, 3)) > 0:
+        kind = draw(st.integers(0, 7))
+        if kind < 5:
             value = draw(GOOD[key])
+        elif kind == 5:  # any magnitude, 1e-15 to 1e15, as a float or an integer
+            value = draw(WIDE)
         else:
             value = draw(st.sampled_from(BAD_NUMBERS + BAD_OTHER))
         overrides.append(f"{key}={value}")
@@ -214,7 +221,7 @@ def play_first_steps(cfg, env) -> None:
             assert np.all(np.isfinite(choice.executed)) and np.all(np.isfinite(choice.r_r))
         obs, reward, terminated, truncated, _ = env.step(action)
         assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs), obs
-        assert math.isfinite(reward), reward
+        assert math.isfinite(reward) and np.isfinite(np.float32(reward)), reward  # SB3 stores float32
         if terminated or truncated:
             obs, _ = env.reset(seed=cfg.seed + 1)
 

@@ -218,6 +218,9 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("arena=l_shape arena.notch=300", "arena.notch"),
     ("arena=hexagon arena.rotation=nan", "arena.rotation"),
     ("env.start_size=199", "arena"),  # no room for pursuers: said in words, named by the arena
+    ("arena.width=1e308", "arena"),  # beyond cep.sim.arena.MAX_EXTENT
+    ("arena=vertices arena.vertices=[[0,0],[1e6,0],[0,1e6]]", "arena.vertices"),
+    ("env.evader_max_speed=1e300 speed_ratio=1e300", "env.evader_max_speed"),  # a 1e299 m step: float32 rewards
 ])
 def test_the_start_up_env_check_names_the_config_key_not_the_env_keyword(command, key):
     assert _refusal(command).name == key

@@ -69,6 +69,9 @@ MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
 MAX_REWARD_TERM = 1e6
 #: torch.set_num_threads
 MAX_TORCH_THREADS = 256
+#: the evader's longest step Ve_max * dt (m): rewards are differences of distances, stored as float32 by SB3;
+#: a step of 1e6 m leaves any arena (within 1e5 m of the origin, cep.sim.arena.MAX_EXTENT) at once
+MAX_EVADER_STEP = 1e6
 
 
 class ConfigError(ParameterError):
@@ -181,7 +184,7 @@ class EnvConfig:
     The env checks them (the start-up check builds one); errors name these keys.
     """
 
-    evader_max_speed: float = 15.0  # Ve_max (m/s); pursuers' Vp_max = Ve_max / speed_ratio
+    evader_max_speed: float = 15.0  # Ve_max (m/s); pursuers' Vp_max = Ve_max / speed_ratio; Ve_max * dt <= 1e6 m
     pursuer_min_speed_fraction: float = 0.5  # Vp_min = this * Vp_max (the paper: 5 of 10 m/s), in (0, 1]
     pursuer_sensing_radius: float = 10.0  # R_p (m); the evader's R_e = R_p * sensing_ratio
     pursuer_sensing_radius_min: Optional[float] = None  # heterogeneous R_p in [this, R_p]; null: all R_p
@@ -449,6 +452,13 @@ class Config:
                                  f"speed_ratio = {vp_max:g} m/s covers {vp_max * dt:g} m in env.dt = {dt:g} s, and a "
                                  f"step is at most {MAX_SUBSTEPS} physics substeps of {TRAVEL_PER_SUBSTEP:g} pursuer "
                                  f"radius (env.pursuer_radius = {radius:g} m): {reach:g} m")
+        step = env.evader_max_speed * dt
+        if step > MAX_EVADER_STEP:
+            key = self._blame(("env.evader_max_speed", "env.dt"))
+            bound = (f"<= {MAX_EVADER_STEP / dt:.6g} m/s" if key == "env.evader_max_speed" else
+                     f"<= {MAX_EVADER_STEP / env.evader_max_speed:.6g} s")
+            raise ParameterError(key, _get(self, key), f"must be {bound}: the evader's step env.evader_max_speed * "
+                                 f"env.dt = {step:g} m may be at most {MAX_EVADER_STEP:g} m (rewards are float32)")
         r_e = env.pursuer_sensing_radius * self.sensing_ratio
         key = self._blame(("sensing_ratio", "env.pursuer_sensing_radius"))
         checks.require(math.isfinite(r_e) and r_e > 0, key, _get(self, key),
@@ -791,8 +801,8 @@ def hydra_entry(config_name: str, task: Callable[[Any, Any], Any], prepare: Prep
 
     register_configs()
     args = get_args_parser().parse_args()  # argparse: a bad flag is one usage line and exit status 2
-    informative = (args.help or args.hydra_help or args.cfg or args.info or args.shell_completion
-                   or args.experimental_rerun or args.config_path or args.config_dir)
+    informative = (args.help or args.hydra_help or args.shell_completion or args.experimental_rerun
+                   or args.config_path or args.config_dir)
     if not informative:
         try:
             sys.argv += precheck(args.config_name or config_name, args.overrides, bool(args.multirun), prepare)

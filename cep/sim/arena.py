@@ -27,6 +27,9 @@ from cep.sim import checks
 MAX_VERTICES = 10_000
 #: the largest arena file read: 10,000 vertices of WKT or GeoJSON take well under 1 MB
 MAX_FILE_BYTES = 16 * 2**20
+#: every vertex within this distance of the origin (m; 500 times the paper's arena): positions are float64 and
+#: rewards, differences of distances, keep ~1e-11 m; the physics parks its bodies at 1e6 m between episodes
+MAX_EXTENT = 1e5
 
 
 def _center(center: Any, name: str = "center") -> tuple[float, float]:
@@ -228,6 +231,9 @@ def validate_polygon(poly: Polygon) -> None:
     coords = np.asarray(poly.exterior.coords, dtype=float)
     if not np.all(np.isfinite(coords)):
         raise ValueError("arena has non-finite coordinates (NaN or inf)")
+    if np.abs(coords).max() > MAX_EXTENT:
+        raise ValueError(f"arena coordinates must be within +-{MAX_EXTENT:g} m of the origin (MAX_EXTENT: float64 "
+                         f"positions and the physics' parking place at 1e6 m), got {np.abs(coords).max():g} m")
     if len(coords) - 1 < 3:
         raise ValueError(f"arena needs at least 3 vertices, got {len(coords) - 1}")
     if not poly.is_valid:

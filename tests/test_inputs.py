@@ -310,6 +310,24 @@ def test_the_command_line_refuses_with_one_line_and_exit_status_2(tmp_path, args
 
 
 @pytest.mark.slow
+def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, smoke):
+    from cep.runs.train import build_model, make_vec_env
+
+    run = tmp_path / "run"
+    run.mkdir()
+    cfg = smoke("env.n_rays=36")
+    save_run_config(cfg, run / "config.yaml")
+    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
+    elsewhere = tmp_path / "cwd"
+    elsewhere.mkdir()
+    proc = subprocess.run([sys.executable, "-m", "cep.evaluate", f"model={run}", "env.n_rays=36"], cwd=elsewhere,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr[-2000:]
+    assert proc.stderr.startswith("cep: config error: env.n_rays=36: with model=, env.* comes from the run's own")
+    assert list(elsewhere.iterdir()) == []
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("entry, words", [
     ("cep.train", ["agent: iac, pfm, sr2l", "pursuers=30", "resume=<run folder>", "python -m cep.train debug=smoke"]),
     ("cep.evaluate", ["ratios: v15_r15", "model=<run folder or model.zip>", "eval.seed=1000000",

@@ -678,9 +678,12 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
     typed = _override_text(overrides)
     text = str(err)
     first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
-    if isinstance(err, OverrideParseException):
-        key, _, value = err.override.partition("=")
-        return ConfigError(key.lstrip("+~") or "override", value, f"cannot parse this override: {first}")
+    parse = next((e for e in (err, err.__cause__, err.__context__) if isinstance(e, OverrideParseException)), None)
+    if parse is not None:
+        key, _, value = parse.override.partition("=")
+        key = key.lstrip("+~")
+        return ConfigError(key or "overrides", value if key else parse.override,
+                           f"cannot parse this override: {str(parse).strip().splitlines()[0]}")
     if isinstance(err, MissingConfigException) and err.options is not None and err.missing_cfg_file:
         group = err.missing_cfg_file.rpartition("/")[0] or err.missing_cfg_file
         return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
@@ -699,7 +702,7 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
             msg = f"unknown key ({msg}; see cep/runs/config.py for the schema)"
         return ConfigError(key, typed.get(key, typed.get(full_key, "?")), msg)
     for key, value in typed.items():  # the message quotes the override or its key
-        if f"'{key}'" in text or f"{key}={value}" in text:
+        if key and (f"'{key}'" in text or f"{key}={value}" in text):
             return ConfigError(key, value, first)
     return ConfigError("overrides", " ".join(overrides), first)
 

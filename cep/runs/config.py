@@ -271,7 +271,9 @@ class SACConfig:
                        f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
                        f"buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this machine's memory "
                        f"({budget / 2**30:.1f} GiB)")
-        checks.integer("batch_size", self.batch_size, low=1, high=self.buffer_size)
+        checks.integer("batch_size", self.batch_size, low=1)
+        checks.require(self.batch_size <= self.buffer_size, "batch_size", self.batch_size,
+                       f"must be an integer in [1, agent.sac.buffer_size = {self.buffer_size}]")
         checks.number("gamma", self.gamma, low=0.0, high=1.0)
         checks.number("tau", self.tau, low=0.0, high=1.0, low_open=True)
         checks.integer("learning_starts", self.learning_starts, low=0)
@@ -584,8 +586,8 @@ def _check_keys(node, schema: type, prefix: str = "") -> None:
     names = [f.name for f in fields(schema)]
     for key in node.keys():
         if key not in names:
-            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix or 'the config '}has no "
-                              f"{key!r} ({', '.join(names)})")
+            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix[:-1] or 'the config'} has "
+                              f"no {key!r} ({', '.join(names)})")
     hints = typing.get_type_hints(schema)
     for f in fields(schema):
         if f.name not in node:

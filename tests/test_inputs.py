@@ -211,6 +211,7 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("sensing_ratio=1e308", "sensing_ratio"),
     ("env.pursuer_sensing_radius=1e308 sensing_ratio=2", "sensing_ratio"),  # R_e = R_p * R' overflows
     ("env.pursuer_radius=1e-9", "env.pursuer_radius"),
+    ("env.pursuer_radius=5e-324 agent.planner.k_b=0.0", "env.pursuer_radius"),  # found by the fuzz: 0.5 * r == 0
     ("env.k_s=1e300", "env.k_s"),
     ("env.escape_bonus=1e300", "env.escape_bonus"),
     ("arena.width=-5", "arena.width"),

@@ -35,7 +35,7 @@ from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS
-from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, substeps_needed
+from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
 #: the Hydra configs: the package ``cep.conf`` (the repository's ``conf/``; inside a wheel, ``cep/conf/``)
@@ -69,6 +69,9 @@ MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
 MAX_REWARD_TERM = 1e6
 #: torch.set_num_threads
 MAX_TORCH_THREADS = 256
+#: the physics steps in substeps of half a pursuer radius: below 1 mm (1/1000 of the paper's) that arithmetic
+#: nears float underflow and the walls' contact tolerance (pymunk's collision slop, 0.1 m) dominates the radius
+MIN_PURSUER_RADIUS = 1e-3
 #: the evader's longest step Ve_max * dt (m): rewards are differences of distances, stored as float32 by SB3;
 #: a step of 1e6 m leaves any arena (within 1e5 m of the origin, cep.sim.arena.MAX_EXTENT) at once
 MAX_EVADER_STEP = 1e6
@@ -192,7 +195,7 @@ class EnvConfig:
     dt: float = 0.1
     t_max: int = 300  # steps before time-out, in [1, 1e7] (SB3's step budget episodes * t_max stays an int64)
     capture_radius: float = 1.0  # m (delta_r; not given in the paper)
-    pursuer_radius: float = 1.0  # m, the LIDAR's target
+    pursuer_radius: float = 1.0  # m, the LIDAR's target, >= 1e-3
     n_rays: int = 72  # N_s, LIDAR and boundary rays, in [1, 3600] (0.1 degree apart)
     lidar_weight: float = 1.0  # W_l, in [0, 1e6] (only W_l / W_b matters; W_l + W_b > 0)
     boundary_weight: float = 1.0  # W_b, in [0, 1e6]
@@ -219,8 +222,9 @@ class EnvConfig:
                        "env.lidar_weight + env.boundary_weight must be > 0 (the state divides by it)")
         checks.number("env.escape_bonus", self.escape_bonus, low=0.0, high=MAX_REWARD_TERM)
         checks.number("env.capture_penalty", self.capture_penalty, low=0.0, high=MAX_REWARD_TERM)
-        for name in ("evader_max_speed", "pursuer_sensing_radius", "dt", "pursuer_radius"):
+        for name in ("evader_max_speed", "pursuer_sensing_radius", "dt"):
             checks.positive(f"env.{name}", getattr(self, name))
+        checks.number("env.pursuer_radius", self.pursuer_radius, low=MIN_PURSUER_RADIUS)
 
 
 def transition_bytes(n_rays: int) -> int:
@@ -444,8 +448,8 @@ class Config:
         checks.require(math.isfinite(vp_max) and vp_max > 0, key, value,
                        f"the pursuers' top speed Vp_max = env.evader_max_speed / speed_ratio = {vp_max:g} m/s must be "
                        "a finite number > 0")
-        if substeps_needed(vp_max, dt, radius) > MAX_SUBSTEPS:
-            reach = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * radius  # the farthest a pursuer may travel in one env step
+        reach = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * radius  # the farthest a pursuer may travel in one env step
+        if vp_max * dt > reach:  # substeps_needed(vp_max, dt, radius) > MAX_SUBSTEPS, without its division
             bound = {"speed_ratio": f">= {env.evader_max_speed * dt / reach:.6g}",
                      "env.evader_max_speed": f"<= {reach * self.speed_ratio / dt:.6g} m/s",
                      "env.dt": f"<= {reach / vp_max:.6g} s",

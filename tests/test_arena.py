@@ -108,3 +108,26 @@ def test_every_preset_builds_and_holds_the_start_region():
     for name in PRESETS:
         arena = Arena.build(name)
         assert arena.polygon.contains(arena.start), name
+
+
+def test_a_thin_room_for_pursuers_is_sampled_without_endless_rejection():
+    """An L of 1 m wide arms and pursuers nearly as wide leave a sliver: sampled through its triangles, all inside."""
+    import shapely
+    import time
+
+    from cep.sim.arena import _MIN_ACCEPTANCE
+
+    arena = Arena.build({"kind": "l_shape", "size": 200, "notch": 199}, start_center=(-99.5, -99.5), start_size=0.5)
+    region = arena.polygon.buffer(-0.45).difference(arena.start)
+    x0, y0, x1, y1 = region.bounds
+    assert region.area < _MIN_ACCEPTANCE * (x1 - x0) * (y1 - y0)  # rejection would need over 100 draws a point
+    start = time.perf_counter()
+    pts = arena.sample_pursuer_positions(np.random.default_rng(0), 1000, clearance=0.45)
+    assert time.perf_counter() - start < 2 and pts.shape == (1000, 2)
+    assert shapely.contains_xy(region.buffer(1e-9), pts[:, 0], pts[:, 1]).all()
+
+
+@pytest.mark.parametrize("center", [[0], [0, 1, 2], [math.nan, 0], [0, math.inf], "00", None])
+def test_a_centre_is_two_finite_numbers_named_center(center):
+    with pytest.raises(ValueError, match=r"center=.*must be two finite numbers \[x, y\]"):
+        build_polygon({"kind": "rectangle", "center": center})

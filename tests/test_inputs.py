@@ -211,6 +211,7 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("sensing_ratio=1e308", "sensing_ratio"),
     ("env.pursuer_sensing_radius=1e308 sensing_ratio=2", "sensing_ratio"),  # R_e = R_p * R' overflows
     ("env.pursuer_radius=1e-9", "env.pursuer_radius"),
+    ("env.pursuer_radius=5e-324 agent.planner.k_b=0.0", "env.pursuer_radius"),  # found by the fuzz: 0.5 * r == 0
     ("env.k_s=1e300", "env.k_s"),
     ("env.escape_bonus=1e300", "env.escape_bonus"),
     ("arena.width=-5", "arena.width"),
@@ -218,6 +219,9 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("arena=l_shape arena.notch=300", "arena.notch"),
     ("arena=hexagon arena.rotation=nan", "arena.rotation"),
     ("env.start_size=199", "arena"),  # no room for pursuers: said in words, named by the arena
+    ("arena.width=1e308", "arena"),  # beyond cep.sim.arena.MAX_EXTENT
+    ("arena=vertices arena.vertices=[[0,0],[1e6,0],[0,1e6]]", "arena.vertices"),
+    ("env.evader_max_speed=1e300 speed_ratio=1e300", "env.evader_max_speed"),  # a 1e299 m step: float32 rewards
 ])
 def test_the_start_up_env_check_names_the_config_key_not_the_env_keyword(command, key):
     assert _refusal(command).name == key
@@ -304,6 +308,24 @@ def test_the_command_line_refuses_with_one_line_and_exit_status_2(tmp_path, args
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert proc.stderr.startswith(f"cep: config error: {key}=") and proc.stderr.count("\n") == 1, proc.stderr
     assert proc.stdout == "" and list(tmp_path.iterdir()) == []  # refused before Hydra made a run folder
+
+
+@pytest.mark.slow
+def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, smoke):
+    from cep.runs.train import build_model, make_vec_env
+
+    run = tmp_path / "run"
+    run.mkdir()
+    cfg = smoke("env.n_rays=36")
+    save_run_config(cfg, run / "config.yaml")
+    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
+    elsewhere = tmp_path / "cwd"
+    elsewhere.mkdir()
+    proc = subprocess.run([sys.executable, "-m", "cep.evaluate", f"model={run}", "env.n_rays=36"], cwd=elsewhere,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr[-2000:]
+    assert proc.stderr.startswith("cep: config error: env.n_rays=36: with model=, env.* comes from the run's own")
+    assert list(elsewhere.iterdir()) == []
 
 
 @pytest.mark.slow

@@ -35,7 +35,7 @@ from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS
-from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, substeps_needed
+from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
 TRAIN_CELLS = ("default", "table1")
@@ -70,6 +70,12 @@ MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
 MAX_REWARD_TERM = 1e6
 #: torch.set_num_threads
 MAX_TORCH_THREADS = 256
+#: the physics steps in substeps of half a pursuer radius: below 1 mm (1/1000 of the paper's) that arithmetic
+#: nears float underflow and the walls' contact tolerance (pymunk's collision slop, 0.1 m) dominates the radius
+MIN_PURSUER_RADIUS = 1e-3
+#: the evader's longest step Ve_max * dt (m): rewards are differences of distances, stored as float32 by SB3;
+#: a step of 1e6 m leaves any arena (within 1e5 m of the origin, cep.sim.arena.MAX_EXTENT) at once
+MAX_EVADER_STEP = 1e6
 
 
 class ConfigError(ParameterError):
@@ -182,7 +188,7 @@ class EnvConfig:
     The env checks them (the start-up check builds one); errors name these keys.
     """
 
-    evader_max_speed: float = 15.0  # Ve_max (m/s); pursuers' Vp_max = Ve_max / speed_ratio
+    evader_max_speed: float = 15.0  # Ve_max (m/s); pursuers' Vp_max = Ve_max / speed_ratio; Ve_max * dt <= 1e6 m
     pursuer_min_speed_fraction: float = 0.5  # Vp_min = this * Vp_max (the paper: 5 of 10 m/s), in (0, 1]
     pursuer_sensing_radius: float = 10.0  # R_p (m); the evader's R_e = R_p * sensing_ratio
     pursuer_sensing_radius_min: Optional[float] = None  # heterogeneous R_p in [this, R_p]; null: all R_p
@@ -190,7 +196,7 @@ class EnvConfig:
     dt: float = 0.1
     t_max: int = 300  # steps before time-out, in [1, 1e7] (SB3's step budget episodes * t_max stays an int64)
     capture_radius: float = 1.0  # m (delta_r; not given in the paper)
-    pursuer_radius: float = 1.0  # m, the LIDAR's target
+    pursuer_radius: float = 1.0  # m, the LIDAR's target, >= 1e-3
     n_rays: int = 72  # N_s, LIDAR and boundary rays, in [1, 3600] (0.1 degree apart)
     lidar_weight: float = 1.0  # W_l, in [0, 1e6] (only W_l / W_b matters; W_l + W_b > 0)
     boundary_weight: float = 1.0  # W_b, in [0, 1e6]
@@ -217,8 +223,9 @@ class EnvConfig:
                        "env.lidar_weight + env.boundary_weight must be > 0 (the state divides by it)")
         checks.number("env.escape_bonus", self.escape_bonus, low=0.0, high=MAX_REWARD_TERM)
         checks.number("env.capture_penalty", self.capture_penalty, low=0.0, high=MAX_REWARD_TERM)
-        for name in ("evader_max_speed", "pursuer_sensing_radius", "dt", "pursuer_radius"):
+        for name in ("evader_max_speed", "pursuer_sensing_radius", "dt"):
             checks.positive(f"env.{name}", getattr(self, name))
+        checks.number("env.pursuer_radius", self.pursuer_radius, low=MIN_PURSUER_RADIUS)
 
 
 def transition_bytes(n_rays: int) -> int:
@@ -270,7 +277,9 @@ class SACConfig:
                        f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
                        f"buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this machine's memory "
                        f"({budget / 2**30:.1f} GiB)")
-        checks.integer("batch_size", self.batch_size, low=1, high=self.buffer_size)
+        checks.integer("batch_size", self.batch_size, low=1)
+        checks.require(self.batch_size <= self.buffer_size, "batch_size", self.batch_size,
+                       f"must be an integer in [1, agent.sac.buffer_size = {self.buffer_size}]")
         checks.number("gamma", self.gamma, low=0.0, high=1.0)
         checks.number("tau", self.tau, low=0.0, high=1.0, low_open=True)
         checks.integer("learning_starts", self.learning_starts, low=0)
@@ -456,8 +465,8 @@ class Config:
         checks.require(math.isfinite(vp_max) and vp_max > 0, key, value,
                        f"the pursuers' top speed Vp_max = env.evader_max_speed / speed_ratio = {vp_max:g} m/s must be "
                        "a finite number > 0")
-        if substeps_needed(vp_max, dt, radius) > MAX_SUBSTEPS:
-            reach = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * radius  # the farthest a pursuer may travel in one env step
+        reach = MAX_SUBSTEPS * TRAVEL_PER_SUBSTEP * radius  # the farthest a pursuer may travel in one env step
+        if vp_max * dt > reach:  # substeps_needed(vp_max, dt, radius) > MAX_SUBSTEPS, without its division
             bound = {"speed_ratio": f">= {env.evader_max_speed * dt / reach:.6g}",
                      "env.evader_max_speed": f"<= {reach * self.speed_ratio / dt:.6g} m/s",
                      "env.dt": f"<= {reach / vp_max:.6g} s",
@@ -466,6 +475,13 @@ class Config:
                                  f"speed_ratio = {vp_max:g} m/s covers {vp_max * dt:g} m in env.dt = {dt:g} s, and a "
                                  f"step is at most {MAX_SUBSTEPS} physics substeps of {TRAVEL_PER_SUBSTEP:g} pursuer "
                                  f"radius (env.pursuer_radius = {radius:g} m): {reach:g} m")
+        step = env.evader_max_speed * dt
+        if step > MAX_EVADER_STEP:
+            key = self._blame(("env.evader_max_speed", "env.dt"))
+            bound = (f"<= {MAX_EVADER_STEP / dt:.6g} m/s" if key == "env.evader_max_speed" else
+                     f"<= {MAX_EVADER_STEP / env.evader_max_speed:.6g} s")
+            raise ParameterError(key, _get(self, key), f"must be {bound}: the evader's step env.evader_max_speed * "
+                                 f"env.dt = {step:g} m may be at most {MAX_EVADER_STEP:g} m (rewards are float32)")
         r_e = env.pursuer_sensing_radius * self.sensing_ratio
         key = self._blame(("sensing_ratio", "env.pursuer_sensing_radius"))
         checks.require(math.isfinite(r_e) and r_e > 0, key, _get(self, key),
@@ -591,8 +607,8 @@ def _check_keys(node, schema: type, prefix: str = "") -> None:
     names = [f.name for f in fields(schema)]
     for key in node.keys():
         if key not in names:
-            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix or 'the config '}has no "
-                              f"{key!r} ({', '.join(names)})")
+            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix[:-1] or 'the config'} has "
+                              f"no {key!r} ({', '.join(names)})")
     hints = typing.get_type_hints(schema)
     for f in fields(schema):
         if f.name not in node:
@@ -685,9 +701,12 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
     typed = _override_text(overrides)
     text = str(err)
     first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
-    if isinstance(err, OverrideParseException):
-        key, _, value = err.override.partition("=")
-        return ConfigError(key.lstrip("+~") or "override", value, f"cannot parse this override: {first}")
+    parse = next((e for e in (err, err.__cause__, err.__context__) if isinstance(e, OverrideParseException)), None)
+    if parse is not None:
+        key, _, value = parse.override.partition("=")
+        key = key.lstrip("+~")
+        return ConfigError(key or "overrides", value if key else parse.override,
+                           f"cannot parse this override: {str(parse).strip().splitlines()[0]}")
     if isinstance(err, MissingConfigException) and err.options is not None and err.missing_cfg_file:
         group = err.missing_cfg_file.rpartition("/")[0] or err.missing_cfg_file
         return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
@@ -706,7 +725,7 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
             msg = f"unknown key ({msg}; see cep/runs/config.py for the schema)"
         return ConfigError(key, typed.get(key, typed.get(full_key, "?")), msg)
     for key, value in typed.items():  # the message quotes the override or its key
-        if f"'{key}'" in text or f"{key}={value}" in text:
+        if key and (f"'{key}'" in text or f"{key}={value}" in text):
             return ConfigError(key, value, first)
     return ConfigError("overrides", " ".join(overrides), first)
 
@@ -808,8 +827,8 @@ def hydra_entry(config_name: str, task: Callable[[Any, Any], Any], prepare: Prep
 
     register_configs()
     args = get_args_parser().parse_args()  # argparse: a bad flag is one usage line and exit status 2
-    informative = (args.help or args.hydra_help or args.cfg or args.info or args.shell_completion
-                   or args.experimental_rerun or args.config_path or args.config_dir)
+    informative = (args.help or args.hydra_help or args.shell_completion or args.experimental_rerun
+                   or args.config_path or args.config_dir)
     if not informative:
         try:
             sys.argv += precheck(args.config_name or config_name, args.overrides, bool(args.multirun), prepare)

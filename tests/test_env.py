@@ -112,6 +112,7 @@ def test_wrong_action_shape_and_step_order():
     (dict(pursuer_min_speed=12.0), r"pursuer_min_speed=12.0: must be a finite number in \[0, 10\]"),
     (dict(evader_max_speed=math.nan), "evader_max_speed=nan: must be a finite number > 0"),
     (dict(dt=0.0), "dt=0.0: must be a finite number > 0"),
+    (dict(pursuer_radius=5e-324), "pursuer_radius=5e-324: must be a finite number >= 0.001"),
     (dict(n_rays=0), r"n_rays=0: must be an integer in \[1, 3600\]"),
     (dict(t_max=0), "t_max=0"),
     (dict(ray_frame="body"), "ray_frame='body': must be one of world, heading"),

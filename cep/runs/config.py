@@ -34,7 +34,7 @@ from cep.agents.sr2l import Scaffold
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
-from cep.sim.env import MAX_PURSUERS, MAX_RAYS
+from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
@@ -70,9 +70,6 @@ MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
 MAX_REWARD_TERM = 1e6
 #: torch.set_num_threads
 MAX_TORCH_THREADS = 256
-#: the physics steps in substeps of half a pursuer radius: below 1 mm (1/1000 of the paper's) that arithmetic
-#: nears float underflow and the walls' contact tolerance (pymunk's collision slop, 0.1 m) dominates the radius
-MIN_PURSUER_RADIUS = 1e-3
 #: the evader's longest step Ve_max * dt (m): rewards are differences of distances, stored as float32 by SB3;
 #: a step of 1e6 m leaves any arena (within 1e5 m of the origin, cep.sim.arena.MAX_EXTENT) at once
 MAX_EVADER_STEP = 1e6

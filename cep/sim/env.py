@@ -24,6 +24,9 @@ RAY_FRAMES = ("world", "heading")
 #: ~1 us of physics per pursuer per substep and ~4 us per LIDAR ray cast; 1000 pursuers fill rect200 every 6 m
 MAX_PURSUERS = 1000
 MAX_RAYS = 3600  # 0.1 degree between rays
+#: the physics steps in substeps of half a pursuer radius: below 1 mm (1/1000 of the paper's) that arithmetic
+#: nears float underflow and the walls' contact tolerance (pymunk's collision slop, 0.1 m) dominates the radius
+MIN_PURSUER_RADIUS = 1e-3
 _OPTION_KEYS = {"evader", "pursuers"}
 _PURSUER_KEYS = {"position", "heading", "speed", "sensing_radius"}
 
@@ -121,6 +124,7 @@ class ConfinementEscapeEnv(gym.Env):
                                 pursuer_sensing_radius=pursuer_sensing_radius, dt=dt, capture_radius=capture_radius,
                                 pursuer_radius=pursuer_radius, k_s=k_s).items():
             checks.positive(name, value)
+        checks.number("pursuer_radius", pursuer_radius, low=MIN_PURSUER_RADIUS)
         checks.number("pursuer_min_speed", pursuer_min_speed, low=0.0, high=pursuer_max_speed)
         for name, value in dict(lidar_weight=lidar_weight, boundary_weight=boundary_weight,
                                 escape_bonus=escape_bonus, capture_penalty=capture_penalty).items():

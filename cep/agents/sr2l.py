@@ -14,21 +14,28 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
+import time
+import warnings
+
 import numpy as np
 import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
+                                       counterfactual_label)
 from cep.agents.planner import PotentialField
 from cep.sim import checks
 from cep.sim.env import ConfinementEscapeEnv
-from cep.sim.reward import predict_reward
+from cep.sim.reward import predict_reward, predict_step
 
 STORE_ACTIONS = ("actor", "executed", "both")
 PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
 FADES = ("hard", "linear")
 REWARDS = ("estimate", "env")
+MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each costs one estimate, ~2 us, and a side transition)
+MAX_IMITATE = 100.0
 
 
 @dataclass
@@ -51,6 +58,13 @@ class Scaffold:
     # env (beyond the paper, for a long horizon): true transitions, the executed action with the env's own reward,
     # terminal step included; needs store_action=executed
     reward: str = "estimate"
+    # counterfactual reflection (beyond the paper, cep.agents.counterfactual): K extra estimator-labelled actions
+    # per visited state in a side buffer; 0: none
+    counterfactuals: int = 0
+    counterfactual_noise: float = 0.3  # std of the perturbation of the actor's action (actions in [-1, 1])
+    # distil the scaffold (beyond the paper): after each SAC update, one actor step on
+    # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off
+    imitate: float = 0.0
 
     def check(self) -> "Scaffold":
         """Raise :class:`cep.sim.checks.ParameterError` naming the first bad field; return self."""
@@ -69,6 +83,9 @@ class Scaffold:
         checks.require(self.reward != "env" or self.store_action == "executed", "reward", self.reward,
                        "'env' stores true transitions, the executed action with its reward: it needs "
                        "store_action=executed")
+        checks.integer("counterfactuals", self.counterfactuals, low=0, high=MAX_COUNTERFACTUALS)
+        checks.positive("counterfactual_noise", self.counterfactual_noise, high=2.0)
+        checks.number("imitate", self.imitate, low=0.0, high=MAX_IMITATE)
         return self
 
 
@@ -152,17 +169,42 @@ class SR2L(SAC):
     :param env: the training environment, a ``DummyVecEnv``
     :param scaffold: beta and the ablation switches (:class:`Scaffold`); the defaults when None
     :param planner: the scaffold's planner; ``PotentialField()`` when None
+    :param capture_penalty: the training capture penalty at step t (``train.capture_penalty``), which the
+        counterfactual labels of predicted captures carry in ``reward=env`` mode; None: none
     :param kwargs: every other argument of :class:`stable_baselines3.SAC`
     """
 
     def __init__(self, policy, env, scaffold: Scaffold | None = None, planner: PotentialField | None = None,
-                 **kwargs):
+                 capture_penalty: Callable[[int], float] | None = None, **kwargs):
         self.scaffold = (scaffold or Scaffold()).check()
         self.planner = planner or PotentialField()
+        self.capture_penalty = capture_penalty
         self._choice: ScaffoldChoice | None = None
-        self._fade_rng = np.random.default_rng(kwargs.get("seed"))
+        seed = kwargs.get("seed")
+        self._fade_rng = np.random.default_rng(seed)
+        self._counterfactual_rng = np.random.default_rng(None if seed is None else [seed, 1])
+        self._pending: list | None = None
+        self.counterfactual_seconds, self.counterfactuals_stored = 0.0, 0
         self.reset_scaffold_stats()
         super().__init__(policy, env, **kwargs)
+
+    def _setup_model(self) -> None:
+        custom = self.scaffold.counterfactuals and self.replay_buffer_class is None
+        if custom:  # the side buffer holds the counterfactuals (one per K per step, so as many as the main one)
+            if self.n_steps > 1:
+                self.replay_buffer_class = SideNStepReplayBuffer
+                self.replay_buffer_kwargs.update(n_steps=self.n_steps, gamma=self.gamma)
+            else:
+                self.replay_buffer_class = SideReplayBuffer
+            self.replay_buffer_kwargs.update(side_size=self.buffer_size, side_gamma=self.gamma)
+        with warnings.catch_warnings():
+            if custom:  # SB3 warns that n_steps is ignored with a custom buffer: it is passed above
+                warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+            super()._setup_model()
+        size = self.buffer_size if self.scaffold.imitate else 1
+        self._imitation_obs = np.zeros((size, *self.observation_space.shape), dtype=np.float32)
+        self._imitation_actions = np.zeros((size, 2), dtype=np.float32)
+        self._imitation_next, self._imitation_count = 0, 0
 
     # -- the scaffold ------------------------------------------------------------------------
     def scaffold_active(self) -> bool:
@@ -209,6 +251,8 @@ class SR2L(SAC):
             return action, buffer_action
         self._choice = self.choose(action)
         self._record(self._choice)
+        if self.scaffold.counterfactuals:
+            self._prepare_counterfactuals(action, self._choice)
         if self.scaffold.store_action == "executed":
             buffer_action = self.policy.scale_action(self._choice.executed)
         return self._choice.executed, buffer_action
@@ -217,6 +261,10 @@ class SR2L(SAC):
         if np.any(dones):  # a new episode may live in another env object (a cell mixture): look them up again
             self._inner_cache = None
         c = self._choice
+        if self._pending is not None:
+            self._store_counterfactuals(replay_buffer, new_obs, reward, dones, infos)
+        if c is not None and self.scaffold.imitate:
+            self._remember_takeovers(c)
         if c is not None and self.scaffold.store_action == "both":
             # beyond the paper: the planner's action with its estimated reward r_p. Its next state is the one
             # actually reached, an approximation when the actor's action was executed; with the paper's
@@ -233,6 +281,66 @@ class SR2L(SAC):
         last_obs, last_original_obs = self._last_obs, getattr(self, "_last_original_obs", None)
         super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
         self._last_obs, self._last_original_obs = last_obs, last_original_obs  # the step's own transition follows
+
+    # -- counterfactual reflection (cep.agents.counterfactual) -----------------------------------------
+    def _prepare_counterfactuals(self, actor_action: np.ndarray, choice: ScaffoldChoice) -> None:
+        """Before the step: K actions per env and their one-step estimates, from what the evader senses now."""
+        start = time.perf_counter()
+        self._pending = []
+        for i, env in enumerate(self._inner_envs()):
+            sensed = env.sensed
+            actions = counterfactual_actions(self.scaffold.counterfactuals, actor_action[i], choice.planner_action[i],
+                                             choice.executed[i], self._counterfactual_rng,
+                                             self.scaffold.counterfactual_noise)
+            executed = predict_reward(sensed, choice.executed[i], env.boundary, env.reward_params)
+            estimates = [Estimate(*predict_step(sensed, a, env.boundary, env.reward_params)) for a in actions]
+            self._pending.append((actions, estimates, executed, int(sensed.t)))
+        self.counterfactual_seconds += time.perf_counter() - start
+
+    def _store_counterfactuals(self, replay_buffer, new_obs, reward, dones, infos) -> None:
+        """After the step: label each pending action (it needs the executed step's reward and end) and store it."""
+        start = time.perf_counter()
+        for i, (actions, estimates, executed, t) in enumerate(self._pending):
+            timeout = bool(infos[i].get("TimeLimit.truncated", False))
+            terminal = bool(dones[i]) and not timeout
+            next_obs = infos[i].get("terminal_observation", new_obs[i]) if dones[i] else new_obs[i]
+            scaled = self.policy.scale_action(actions)
+            for action, estimate in zip(scaled, estimates):
+                penalty = self.capture_penalty(t + 1) if (self.capture_penalty and estimate.captured) else 0.0
+                label = counterfactual_label(self.scaffold.reward, estimate, executed, float(reward[i]), terminal,
+                                             penalty)
+                if label is not None:
+                    replay_buffer.add_side(self._last_obs[i], next_obs, action, label[0], label[1], timeout)
+                    self.counterfactuals_stored += 1
+        self._pending = None
+        self.counterfactual_seconds += time.perf_counter() - start
+
+    # -- distilling the scaffold (Scaffold.imitate) ---------------------------------------------------
+    def _remember_takeovers(self, choice: ScaffoldChoice) -> None:
+        """A ring buffer of (state, planner action) where the planner took over."""
+        for i in np.flatnonzero(choice.takeover):
+            self._imitation_obs[self._imitation_next] = self._last_obs[i]
+            self._imitation_actions[self._imitation_next] = choice.planner_action[i]
+            self._imitation_next = (self._imitation_next + 1) % len(self._imitation_obs)
+            self._imitation_count = min(self._imitation_count + 1, len(self._imitation_obs))
+
+    def train(self, gradient_steps: int, batch_size: int = 64) -> None:
+        super().train(gradient_steps, batch_size)
+        if self.scaffold.imitate and self._imitation_count >= batch_size:
+            for _ in range(gradient_steps):
+                loss = self.imitation_step(batch_size)
+            self.logger.record("train/imitation_loss", loss)
+
+    def imitation_step(self, batch_size: int) -> float:
+        """One actor step on ``imitate * mean |mu(s) - a_p|^2`` over a batch of remembered take-overs; the loss."""
+        index = np.random.randint(0, self._imitation_count, batch_size)
+        obs = th.as_tensor(self._imitation_obs[index], device=self.device)
+        target = th.as_tensor(self.policy.scale_action(self._imitation_actions[index]), device=self.device)
+        loss = self.scaffold.imitate * ((self.actor(obs, deterministic=True) - target) ** 2).sum(dim=1).mean()
+        self.actor.optimizer.zero_grad()
+        loss.backward()
+        self.actor.optimizer.step()
+        return float(loss.item())
 
     # -- statistics for logging ------------------------------------------------------------------
     def _record(self, choice: ScaffoldChoice) -> None:
@@ -256,4 +364,5 @@ class SR2L(SAC):
 
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f",
-                                                  "_inner_cache"]
+                                                  "_inner_cache", "capture_penalty", "_pending", "_imitation_obs",
+                                                  "_imitation_actions", "_imitation_next", "_imitation_count"]

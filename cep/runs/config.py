@@ -265,14 +265,16 @@ class SACConfig:
     net_arch: List[int] = field(default_factory=lambda: [64, 64])  # hidden widths in [1, 4096], at most 8 layers
     n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer), in [1, t_max]; 1: one-step
 
-    def check(self, n_rays: int = 72) -> None:
+    def check(self, n_rays: int = 72, buffers: int = 1) -> None:
+        """``buffers``: replay buffers of ``buffer_size`` each (2 with SR2L's counterfactual side buffer)."""
         budget = int(MEMORY_FRACTION * machine_memory())
         checks.positive("learning_rate", self.learning_rate, high=1.0)
-        buffer_max = max(1, budget // transition_bytes(n_rays))
+        buffer_max = max(1, budget // (buffers * transition_bytes(n_rays)))
         checks.integer("buffer_size", self.buffer_size, low=1)
         checks.require(self.buffer_size <= buffer_max, "buffer_size", self.buffer_size,
                        f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
-                       f"buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this machine's memory "
+                       f"{buffers} * buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this "
+                       f"machine's memory "
                        f"({budget / 2**30:.1f} GiB)")
         checks.integer("batch_size", self.batch_size, low=1)
         checks.require(self.batch_size <= self.buffer_size, "batch_size", self.batch_size,
@@ -289,7 +291,7 @@ class SACConfig:
             isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch)
         checks.require(ok, "net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} "
                        "layers")
-        buffer = self.buffer_size * transition_bytes(n_rays)
+        buffer = buffers * self.buffer_size * transition_bytes(n_rays)
         used = buffer + batch_bytes(n_rays, self.batch_size, arch)
         half = f"half this machine's memory ({budget / 2**30:.1f} GiB)"
         checks.require(used <= budget, "batch_size", self.batch_size,
@@ -343,7 +345,7 @@ class AgentConfig:
         with config_keys():
             checks.choice("agent.name", self.name, AGENTS)
         with config_keys("agent.sac."):
-            self.sac.check(n_rays)
+            self.sac.check(n_rays, buffers=2 if self.name == "sr2l" and self.scaffold.counterfactuals else 1)
         with config_keys("agent.scaffold."):
             self.scaffold.check()
         with config_keys():  # extra transitions from one state would break SB3's n-step sequences

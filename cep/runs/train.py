@@ -54,8 +54,7 @@ def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    penalty = capture_penalty_function(cfg.train.capture_penalty, cfg.agent.sac.gamma, env_kwargs["t_max"],
-                                       env_kwargs["evader_max_speed"], env_kwargs["dt"])
+    penalty = training_capture_penalty(cfg)
     cells = [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs() for v, r, m in paper_table1()]
 
     def factory():
@@ -66,6 +65,13 @@ def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
     venv = DummyVecEnv([factory] * cfg.train.n_envs)
     venv.seed(seed)
     return venv
+
+
+def training_capture_penalty(cfg: TrainRun):
+    """``train.capture_penalty`` as a function of the capture step (None: no penalty)."""
+    env = cfg.env_kwargs()
+    return capture_penalty_function(cfg.train.capture_penalty, cfg.agent.sac.gamma, env["t_max"],
+                                    env["evader_max_speed"], env["dt"])
 
 
 def model_class(cfg: TrainRun):
@@ -81,7 +87,8 @@ def build_model(cfg: TrainRun, venv, run_dir: Path | None = None):
     kwargs = dict(policy="MlpPolicy", env=venv, seed=cfg.seed, device=cfg.device, verbose=0,
                   **cfg.agent.sac.sb3_kwargs())
     if cfg.agent.name == "sr2l":
-        kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.agent.planner.build())
+        kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.agent.planner.build(),
+                      capture_penalty=training_capture_penalty(cfg))
     model = model_class(cfg)(**kwargs)
     if run_dir is not None:
         _attach_logger(model, run_dir)
@@ -144,7 +151,8 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
         rows, evals = load_progress(ckpt)
         # a resumed env cannot replay the interrupted episode's exact future; it starts afresh
         venv = make_vec_env(cfg, env_kwargs, cfg.seed + 7919 * (len(rows) + 1))
-        model = load_model(model_class(cfg), ckpt, venv, device=cfg.device)
+        extra = {"capture_penalty": training_capture_penalty(cfg)} if cfg.agent.name == "sr2l" else {}
+        model = load_model(model_class(cfg), ckpt, venv, device=cfg.device, **extra)
         _attach_logger(model, run_dir)
         earlier = list(state.get("segments_wall_s") or [state.get("wall_s", 0.0)])
         log.info("resuming %s at %d episodes, %d steps (checkpoint %s)", run_dir, len(rows), model.num_timesteps,

@@ -111,18 +111,24 @@ def reward_value(regret_value: float, escaped: bool, captured: bool, params: Rew
             - (params.capture_penalty if captured else 0.0))
 
 
-def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, params: RewardParams) -> float:
-    """SR2L's one-step estimate: the reward of ``action`` without stepping the simulation.
+def predict_step(sensed: Sensed, action: np.ndarray, boundary: Boundary,
+                 params: RewardParams) -> tuple[float, bool, bool]:
+    """SR2L's one-step estimate of ``action`` without stepping the simulation: (reward, escaped, captured).
 
     The evader moves by the action for ``dt``; each sensed pursuer moves at its sensed velocity.
-    It equals the env's reward whenever no sensed pursuer turns during the step.
+    It equals the env's step whenever no sensed pursuer turns during the step.
     """
     r, escaped, captured = _predicted_regret(
         float(sensed.t + 1), float(params.t_max), sensed.evader_position, sensed.pursuer_positions,
         sensed.pursuer_velocities, sensed.boundary_distance, np.asarray(action, dtype=np.float64),
         params.evader_max_speed, params.evader_sensing_radius, params.dt, params.capture_radius,
         boundary.a, boundary.e, boundary.inv_ee)
-    return reward_value(r, escaped, captured, params)
+    return reward_value(r, escaped, captured, params), bool(escaped), bool(captured)
+
+
+def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, params: RewardParams) -> float:
+    """The reward of :func:`predict_step` (the r_r and r_p of SR2L's Eq. diff)."""
+    return predict_step(sensed, action, boundary, params)[0]
 
 
 @njit(cache=True)

@@ -5,6 +5,9 @@ several seeds, then the reward-per-episode band figure and the episodes each nee
     python scripts/convergence.py --seeds 0 1 --iac-episodes 600 --out outputs/convergence
     python scripts/convergence.py --out outputs/convergence_gamma099 agent.sac.gamma=0.99   # SB3's discount
     python scripts/convergence.py --level 0.9          # episodes until each actor alone escapes 90%
+    python scripts/convergence.py --out outputs/convergence_long_horizon --level 0.9 \
+        --sr2l-overrides agent.scaffold.store_action=executed agent.scaffold.reward=env -- \
+        agent.sac.gamma=0.95 train.capture_penalty=horizon train.cells=table1   # the long-horizon formulation
 
 Runs go through Hydra multiruns of ``cep.train`` with ``experiment=convergence`` (the actor alone is
 evaluated every 25 episodes on 100 seeds) into ``<out>/<agent>/seed<k>``; re-running skips finished
@@ -43,10 +46,12 @@ def main(argv=None) -> None:
     parser.add_argument("--window", type=int, default=50, help="episodes of the trailing mean")
     parser.add_argument("--level", type=float, help="actor-alone escape rate to reach (default: 95%% of SR2L's)")
     parser.add_argument("--analyse-only", action="store_true")
+    parser.add_argument("--sr2l-overrides", nargs="*", default=[], help="cep.train overrides for SR2L only "
+                        "(its scaffold's keys); end the list with --")
     parser.add_argument("overrides", nargs="*", help="more cep.train overrides for both, e.g. agent.sac.gamma=0.99")
     args = parser.parse_args(argv)
     if not args.analyse_only:
-        run_sweep("sr2l", args.seeds, args.sr2l_episodes, args.out, args.jobs, args.overrides)
+        run_sweep("sr2l", args.seeds, args.sr2l_episodes, args.out, args.jobs, args.overrides + args.sr2l_overrides)
         run_sweep("iac", args.seeds, args.iac_episodes, args.out, args.jobs, args.overrides)
     print(json.dumps(convergence_summary(args.out, ["sr2l", "iac"], args.window, args.level), indent=2))
 

@@ -190,6 +190,8 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     info = {"episodes": len(rows), "num_timesteps": int(model.num_timesteps), "wall_s": round(sum(walls), 2),
             "segments_wall_s": walls, "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
             "resumed": resuming}
+    if getattr(model, "counterfactuals_stored", 0):  # what counterfactual reflection cost (this segment)
+        info["counterfactual_us_per_step"] = round(1e6 * model.counterfactual_seconds / max(steps, 1), 1)
     return model, rows, info
 
 

@@ -1,15 +1,19 @@
 """Reproduce the paper's results in one command and write the report.
 
-    python scripts/reproduce.py                          # SR2L training, Table 1 (SR2L deployed and actor alone,
-                                                         #   PFM), generalisation, figures
-    python scripts/reproduce.py --iac-run <run folder>   # also IAC's Table 1 column and its Fig. 6 line
+    python scripts/reproduce.py                          # seed 0: SR2L and IAC training, Table 1 (SR2L deployed, its
+                                                         #   actor alone, PFM, IAC), generalisation, figures
+    python scripts/reproduce.py --seeds 0 1 2            # the headline: every trained policy over 3 training seeds
     python scripts/reproduce.py --episodes 200           # fewer evaluation episodes per cell (quick look)
+    python scripts/reproduce.py --no-iac                 # without IAC's column
 
 Steps (each skipped when its results exist, so an interrupted reproduction continues):
-1. train SR2L on the default environment (``cep.train``) into ``<work>/sr2l_train``;
-2. Table 1: ``cep.evaluate -m experiment=table1`` for each policy, joblib in parallel;
-3. generalisation: ``cep.evaluate -m experiment=generalisation`` for SR2L and PFM;
-4. the report in ``<report>``: table1.md/csv, generalisation.md, figures, timing.json, commands.md.
+1. train SR2L and IAC on the default environment (``cep.train``, two runs at a time) into
+   ``<work>/<agent>_seed<k>``;
+2. Table 1: ``cep.evaluate -m experiment=table1`` for each policy and seed (joblib in parallel) into
+   ``<work>/table1/<label>/seed<k>`` (PFM, which learns nothing, once into ``<work>/table1/pfm``);
+3. generalisation: ``cep.evaluate -m experiment=generalisation`` for SR2L (the first seed) and PFM;
+4. the report in ``<report>``: table1.md/csv (a row per policy, seed and cell), default_cell.md,
+   generalisation.md, figures, timing.json, commands.md.
 """
 
 from __future__ import annotations
@@ -20,11 +24,13 @@ import shlex
 import subprocess
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from cep.agents.policies import load_policy
 from cep.analysis.figures import episode_figures, monte_carlo_figure
-from cep.analysis.report import collect_cells, collect_results, generalisation_table, table1_rows, write_table1
+from cep.analysis.report import (collect_cells, collect_results, default_cell_table, generalisation_table,
+                                 table1_rows, write_table1)
 from cep.runs.config import load_run_config
 from cep.runs.episodes import read_episodes
 
@@ -46,50 +52,71 @@ def cep(*args: str) -> list[str]:
     return [sys.executable, "-m", *args]
 
 
+def run_parallel(cmds: list[list[str]], jobs: int) -> float:
+    """Run independent steps ``jobs`` at a time (single-threaded trainings); returns the wall time of all."""
+    start = time.perf_counter()
+    with ThreadPoolExecutor(jobs) as pool:
+        list(pool.map(run, cmds))
+    return round(time.perf_counter() - start, 1)
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "reproduce", help="runs and sweeps")
     parser.add_argument("--report", type=Path, default=ROOT / "outputs" / "report", help="the report folder")
     parser.add_argument("--episodes", type=int, default=1000, help="evaluation episodes per cell")
-    parser.add_argument("--iac-run", type=Path, help="a trained IAC run folder to evaluate beside SR2L")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds")
+    parser.add_argument("--no-iac", action="store_true", help="train and evaluate no IAC")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for the SR2L run")
+    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for the SR2L runs")
     args = parser.parse_args(argv)
     work, report = args.work.resolve(), args.report.resolve()
     report.mkdir(parents=True, exist_ok=True)
-    timing: dict = {}
-    sr2l_run = work / "sr2l_train"
-    timing["sr2l_training_s"] = run(cep("cep.train", "agent=sr2l", *args.train_overrides,
-                                        f"hydra.run.dir={sr2l_run}"))
-    # label -> the evaluate arguments of its policy
-    policies = {"sr2l": ["agent=sr2l", f"model={sr2l_run}", "eval.policy=deployed"],
-                "sr2l_actor": ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"],
-                "pfm": ["agent=pfm"]}
-    if args.iac_run:
-        policies["iac"] = ["agent=iac", f"model={args.iac_run.resolve()}"]
+    agents = ["sr2l"] + ([] if args.no_iac else ["iac"])
+    runs = {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
+    timing: dict = {"training_s": run_parallel(
+        [cep("cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false",
+             *(args.train_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")
+         for (agent, seed), run in runs.items()], args.jobs)}
+    # label -> the evaluate arguments of its policy, per training seed (None: PFM, which is not trained)
+    policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}
+    for seed in args.seeds:
+        sr2l_run = runs["sr2l", seed]
+        policies["sr2l", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=deployed"]
+        policies["sr2l_actor", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"]
+        if not args.no_iac:
+            policies["iac", seed] = ["agent=iac", f"model={runs['iac', seed]}"]
     launcher = ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
-    for label, chosen in policies.items():
-        timing[f"{label}_table1_s"] = run(cep("cep.evaluate", "-m", "experiment=table1", *chosen,
-                                              f"eval.episodes={args.episodes}", *launcher,
-                                              f"hydra.sweep.dir={work / 'table1' / label}"))
-    for label in ("sr2l", "pfm"):
+
+    def sweep_dir(label: str, seed: int | None) -> Path:
+        return work / "table1" / label / ("" if seed is None else f"seed{seed}")
+
+    for (label, seed), chosen in policies.items():
+        timing[f"{label}_table1_s" + ("" if seed is None else f"_seed{seed}")] = run(cep(
+            "cep.evaluate", "-m", "experiment=table1", *chosen, f"eval.episodes={args.episodes}", *launcher,
+            f"hydra.sweep.dir={sweep_dir(label, seed)}"))
+    first = args.seeds[0]
+    for label, seed in (("sr2l", first), ("pfm", None)):
         timing[f"{label}_generalisation_s"] = run(cep("cep.evaluate", "-m", "experiment=generalisation",
-                                                      *policies[label], f"eval.episodes={args.episodes}", *launcher,
-                                                      f"hydra.sweep.dir={work / 'generalisation' / label}"))
-    sweeps = {label: collect_cells(work / "table1" / label) for label in policies}
-    write_table1(table1_rows(sweeps), report)
+                                                      *policies[label, seed], f"eval.episodes={args.episodes}",
+                                                      *launcher, f"hydra.sweep.dir={work / 'generalisation' / label}"))
+    sweeps = {key: collect_cells(sweep_dir(*key)) for key in policies}
+    rows = [row for (label, seed), cells in sweeps.items() for row in table1_rows({label: cells}, seed)]
+    write_table1(rows, report)
     generalisation = {label: collect_results(work / "generalisation" / label) for label in ("sr2l", "pfm")}
     (report / "generalisation.md").write_text("\n".join(generalisation_table(generalisation)) + "\n")
 
+    sr2l_run = runs["sr2l", first]
     trained = load_run_config(sr2l_run)
     default_cell = (float(trained.speed_ratio), float(trained.sensing_ratio), int(trained.pursuers))  # trained in
+    (report / "default_cell.md").write_text("\n".join(default_cell_table(rows, default_cell)) + "\n")
     episode_figures(trained.env_kwargs(), load_policy(sr2l_run, "deployed"), report, trained.eval.seed,
                     "SR2L evader (deployed)")
-    monte_carlo_figure({label.upper(): read_episodes(Path(cells[default_cell]["dir"]) / "episodes.csv")
-                        for label, cells in sweeps.items()}, report / "fig6_monte_carlo.png")
+    monte_carlo_figure({label.upper(): read_episodes(Path(sweeps[label, seed][default_cell]["dir"]) / "episodes.csv")
+                        for label, seed in policies if seed in (first, None)}, report / "fig6_monte_carlo.png")
 
     train_metrics = json.loads((sr2l_run / "metrics.json").read_text())
-    timing["sr2l_reproduction_s"] = round(sum(v for k, v in timing.items() if k.startswith("sr2l")), 1)
+    timing["reproduction_s"] = round(sum(timing.values()), 1)
     timing["sr2l_training_inside_s"] = train_metrics["train"]["wall_s"]
     (report / "timing.json").write_text(json.dumps(timing, indent=2))
     (report / "sr2l_metrics.json").write_text(json.dumps(train_metrics, indent=2))

@@ -1,7 +1,7 @@
 import json
 
 
-from cep.analysis.report import (ablation_rows, ablation_table, collect_cells, convergence_episode,
+from cep.analysis.report import (ablation_rows, ablation_table, collect_cells, convergence_episode, default_cell_table,
                                  first_episode_reaching, generalisation_table, markdown_table, paper_table1,
                                  shortfalls, table1_grid, table1_rows, write_table1)
 
@@ -44,7 +44,41 @@ def test_table_from_fixture_sweeps(tmp_path):
     assert "| 1, 1 |" in md and "80 (78-82) / 77" in md and "95 (93-97) / 100" in md and "90 / 199.2" in md
     assert "2 cells: 1 meet the paper's escape rate, 1 are at or above PFM, 2 have a mean escape time" in md
     assert "## Where pfm falls short" not in md  # PFM is the reference, not a candidate
-    assert csv_path.read_text().splitlines()[0].startswith("agent,speed_ratio,sensing_ratio,pursuers,escape_pct")
+    assert csv_path.read_text().splitlines()[0].startswith("agent,seed,speed_ratio,sensing_ratio,pursuers,escape_pct")
+
+
+def test_several_training_seeds_are_shown_as_mean_and_range_and_counted_per_seed(tmp_path):
+    for seed, escape in ((0, 0.80), (1, 0.70)):
+        fake_cell(tmp_path / f"sr2l{seed}" / "a", 1.0, 1.0, 50, escape, steps=90.0 + 10 * seed)
+    fake_cell(tmp_path / "pfm" / "a", 1.0, 1.0, 50, 0.75)
+    rows = table1_rows({"pfm": collect_cells(tmp_path / "pfm")})
+    for seed in (0, 1):
+        rows += table1_rows({"sr2l": collect_cells(tmp_path / f"sr2l{seed}")}, seed=seed)
+    csv_path, md_path = write_table1(rows, tmp_path / "out")
+    md = md_path.read_text()
+    assert "## SR2L (training seeds 0, 1)" in md and "| 1, 1 | - / 100 |" in md
+    assert "75.0 [70-80] / 77 | 95 / 199.2" in md
+    assert "Seed 0: 1 cells: 1 meet the paper's escape rate, 1 are at or above PFM" in md
+    assert "Seed 1: 1 cells: 0 meet the paper's escape rate, 0 are at or above PFM" in md
+    assert "V'=1, R'=1, 50 pursuers: sr2l 70.0% < pfm 75.0%" in md
+    lines = csv_path.read_text().splitlines()
+    assert sum(line.startswith("sr2l,1,1.0,1.0,50,70.0") for line in lines) == 1
+    assert sum(line.startswith("pfm,,1.0,1.0,50,75.0") for line in lines) == 1
+
+
+def test_the_default_cell_table_checks_the_reward_claim_per_seed(tmp_path):
+    fake_cell(tmp_path / "pfm" / "a", 1.5, 1.5, 30, 0.99)
+    fake_cell(tmp_path / "sr2l" / "a", 1.5, 1.5, 30, 1.0)
+    rows = table1_rows({"pfm": collect_cells(tmp_path / "pfm")}) + table1_rows(
+        {"sr2l": collect_cells(tmp_path / "sr2l")}, seed=2)
+    next(r for r in rows if r["agent"] == "sr2l" and "escape_pct" in r)["reward_per_step"] = -0.2
+    lines = default_cell_table(rows, (1.5, 1.5, 30))
+    assert lines[0] == "# The default environment (V'=1.5, R'=1.5, 30 pursuers), 1000 paired episodes"
+    assert "| paper SR2L | - | 100.0 | - | - | - | 100.4 | - | - |" in lines
+    assert "| sr2l | 2 | 100.0 | 98-100 | 0.0 | 0.0 | 90.0 | -0.2 | - |" in lines
+    assert lines[-1] == "- seed 2: SR2L deployed -0.2 vs PFM -0.1 reward per step: the paper's claim does not hold"
+    assert default_cell_table(rows, (2.0, 2.0, 10)) == ["# The default environment (V'=2, R'=2, 10 pursuers): "
+                                                        "not evaluated"]
 
 
 def test_convergence_measures():

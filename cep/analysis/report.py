@@ -59,13 +59,14 @@ def metrics_row(metrics: dict) -> dict:
             "episodes": metrics["episodes"]}
 
 
-def table1_rows(results: dict[str, dict[Cell, dict]]) -> list[dict]:
-    """Long-form rows: one per (agent, cell), our figures beside the paper's SR2L figures."""
+def table1_rows(results: dict[str, dict[Cell, dict]], seed: int | None = None) -> list[dict]:
+    """Long-form rows: one per (agent, cell), our figures beside the paper's SR2L figures; ``seed``: the training
+    seed of these policies (None for the planner, or when not known)."""
     paper = paper_table1()
     rows = []
     for agent, cells in results.items():
         for (v, r, m), ref in paper.items():
-            row = {"agent": agent, "speed_ratio": v, "sensing_ratio": r, "pursuers": m,
+            row = {"agent": agent, "seed": seed, "speed_ratio": v, "sensing_ratio": r, "pursuers": m,
                    "paper_sr2l_escape_pct": ref["escape_pct"], "paper_sr2l_escape_time": ref["escape_time"]}
             result = cells.get((v, r, m))
             if result is not None:
@@ -118,7 +119,7 @@ def table1_counts(rows: list[dict], agent: str, versus: str = "pfm") -> dict:
                                           and r["escape_time"] <= r["paper_sr2l_escape_time"] for r in ours)}
 
 
-TABLE1_FIELDS = ["agent", "speed_ratio", "sensing_ratio", "pursuers", "escape_pct", "escape_pct_ci95",
+TABLE1_FIELDS = ["agent", "seed", "speed_ratio", "sensing_ratio", "pursuers", "escape_pct", "escape_pct_ci95",
                  "paper_sr2l_escape_pct", "escape_time", "paper_sr2l_escape_time", "capture_pct", "timeout_pct",
                  "reward_per_step", "takeover_pct", "episodes"]
 
@@ -134,36 +135,85 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
         for row in rows:
             writer.writerow({**row, "escape_pct_ci95": "-".join(map(str, row.get("escape_pct_ci95", [])))})
     ratio_rows, pursuers = table1_grid()
-    lines = ["# Table 1: escape % (95% CI) and mean escape time (steps), ours / the paper's SR2L", "",
+    lines = ["# Table 1: escape % and mean escape time (steps), ours / the paper's SR2L", "",
              "Policies: `sr2l` SR2L deployed (actor + scaffold), `sr2l_actor` its actor alone, `pfm` the planner, "
-             "`iac` plain SAC.", ""]
-    for agent in dict.fromkeys(r["agent"] for r in rows):
-        by_cell = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == agent}
+             "`iac` plain SAC. One training seed: escape % (95% CI). Several: the mean over seeds [lowest-highest "
+             "seed].", ""]
+    agents = list(dict.fromkeys(r["agent"] for r in rows))
+    for agent in agents:
+        mine = [r for r in rows if r["agent"] == agent]
+        seeds = list(dict.fromkeys(r.get("seed") for r in mine))
         body = []
         for v, r in ratio_rows:
             cells = []
             for m in pursuers:
-                row = by_cell[(v, r, m)]
-                pct = "-" if "escape_pct" not in row else \
-                    f"{row['escape_pct']:g} ({row['escape_pct_ci95'][0]:g}-{row['escape_pct_ci95'][1]:g})"
-                t = "-" if row.get("escape_time") is None else f"{row['escape_time']:g}"
-                cells += [f"{pct} / {row['paper_sr2l_escape_pct']:g}", f"{t} / {row['paper_sr2l_escape_time']:g}"]
+                found = [x for x in mine if (x["speed_ratio"], x["sensing_ratio"], x["pursuers"]) == (v, r, m)]
+                cells += [f"{_escape_text(found)} / {found[0]['paper_sr2l_escape_pct']:g}",
+                          f"{_time_text(found)} / {found[0]['paper_sr2l_escape_time']:g}"]
             body.append([f"{v:g}, {r:g}", *cells])
         header = ["V', R'"] + [f"{m}: {what}" for m in pursuers for what in ("%", "time")]
-        lines += [f"## {agent.upper()}", "", *markdown_table(header, body), ""]
-    agents = list(dict.fromkeys(r["agent"] for r in rows))
+        title = agent.upper() + (f" (training seeds {', '.join(map(str, seeds))})" if seeds != [None] else "")
+        lines += [f"## {title}", "", *markdown_table(header, body), ""]
     versus = "pfm" if "pfm" in agents else ""
     for agent in (a for a in agents if a != "pfm"):
-        counts = table1_counts(rows, agent, versus) if versus else table1_counts(rows, agent, "none")
-        lines += [f"## Where {agent} falls short (of the paper at its precision, or of PFM)", "",
-                  f"{counts['cells']} cells: {counts['meets_paper']} meet the paper's escape rate, "
-                  + (f"{counts['at_or_above_pfm']} are at or above PFM, " if versus else "")
-                  + f"{counts['time_at_or_below_paper']} have a mean escape time at or below the paper's.", ""]
-        lines += [f"- {n}" for n in shortfalls(rows, agent, versus)] or ["- nowhere"]
-        lines.append("")
+        lines += [f"## Where {agent} falls short (of the paper at its precision, or of PFM)", ""]
+        for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
+            of_seed = [r for r in rows if r["agent"] != agent or r.get("seed") == seed]
+            counts = table1_counts(of_seed, agent, versus) if versus else table1_counts(of_seed, agent, "none")
+            lines += [(f"Seed {seed}: " if seed is not None else "")
+                      + f"{counts['cells']} cells: {counts['meets_paper']} meet the paper's escape rate, "
+                      + (f"{counts['at_or_above_pfm']} are at or above PFM, " if versus else "")
+                      + f"{counts['time_at_or_below_paper']} have a mean escape time at or below the paper's.", ""]
+            lines += [f"- {n}" for n in shortfalls(of_seed, agent, versus)] or ["- nowhere"]
+            lines.append("")
     md_path = out_dir / "table1.md"
     md_path.write_text("\n".join(lines))
     return csv_path, md_path
+
+
+def _escape_text(found: list[dict]) -> str:
+    """One seed: escape % (95% CI); several: mean [lowest-highest]; '-' when not evaluated."""
+    found = [x for x in found if "escape_pct" in x]
+    if not found:
+        return "-"
+    if len(found) == 1:
+        lo, hi = found[0]["escape_pct_ci95"]
+        return f"{found[0]['escape_pct']:g} ({lo:g}-{hi:g})"
+    values = [x["escape_pct"] for x in found]
+    return f"{sum(values) / len(values):.1f} [{min(values):g}-{max(values):g}]"
+
+
+def _time_text(found: list[dict]) -> str:
+    times = [x["escape_time"] for x in found if x.get("escape_time") is not None]
+    return "-" if not times else f"{sum(times) / len(times):.1f}".removesuffix(".0") if len(times) > 1 \
+        else f"{times[0]:g}"
+
+
+def default_cell_table(rows: list[dict], cell: Cell) -> list[str]:
+    """The default environment's cell for every policy and seed, beside the paper's SR2L, and the paper's reward
+    claim (SR2L's reward per step at or above the planner's) checked per seed."""
+    v, r, m = cell
+    here = [x for x in rows if (x["speed_ratio"], x["sensing_ratio"], x["pursuers"]) == (v, r, m) and "escape_pct" in x]
+    if not here:
+        return [f"# The default environment ({_cell_name(cell)}): not evaluated"]
+    paper = here[0]
+    body = [["paper SR2L", None, paper["paper_sr2l_escape_pct"], None, None, None, paper["paper_sr2l_escape_time"],
+             None, None]]
+    for x in here:
+        lo, hi = x["escape_pct_ci95"]
+        body.append([x["agent"], x.get("seed"), x["escape_pct"], f"{lo:g}-{hi:g}",
+                     x["capture_pct"], x["timeout_pct"], x["escape_time"], x["reward_per_step"], x.get("takeover_pct")])
+    header = ["policy", "seed", "escape %", "95% CI", "capture %", "time-out %", "escape time (steps)",
+              "reward per step", "planner take-over %"]
+    lines = [f"# The default environment ({_cell_name(cell)}), {here[0]['episodes']} paired episodes", "",
+             *markdown_table(header, body), ""]
+    pfm = next((x for x in here if x["agent"] == "pfm"), None)
+    if pfm is not None:
+        for x in (x for x in here if x["agent"] == "sr2l"):
+            verdict = "holds" if x["reward_per_step"] >= pfm["reward_per_step"] else "does not hold"
+            lines.append(f"- seed {x.get('seed')}: SR2L deployed {x['reward_per_step']:g} vs PFM "
+                         f"{pfm['reward_per_step']:g} reward per step: the paper's claim {verdict}")
+    return lines
 
 
 def generalisation_table(results: dict[str, list[dict]]) -> list[str]:

@@ -5,6 +5,7 @@
     python scripts/reproduce.py --seeds 0 1 2            # the headline: every trained policy over 3 training seeds
     python scripts/reproduce.py --episodes 200           # fewer evaluation episodes per cell (quick look)
     python scripts/reproduce.py --no-iac                 # without IAC's column
+    python scripts/reproduce.py --sr2l-overrides agent.scaffold.imitate=1 -- train.episodes=300   # a variant
 
 Steps (each skipped when its results exist, so an interrupted reproduction continues):
 1. train SR2L and IAC on the default environment (``cep.train``, two runs at a time) into
@@ -68,7 +69,9 @@ def main(argv=None) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds")
     parser.add_argument("--no-iac", action="store_true", help="train and evaluate no IAC")
     parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for the SR2L runs")
+    parser.add_argument("--sr2l-overrides", nargs="*", default=[], help="cep.train overrides for the SR2L runs only "
+                        "(e.g. its scaffold's keys); end the list with --")
+    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for every training run")
     args = parser.parse_args(argv)
     work, report = args.work.resolve(), args.report.resolve()
     report.mkdir(parents=True, exist_ok=True)
@@ -76,7 +79,7 @@ def main(argv=None) -> None:
     runs = {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
     timing: dict = {"training_s": run_parallel(
         [cep("cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false",
-             *(args.train_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")
+             *args.train_overrides, *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")
          for (agent, seed), run in runs.items()], args.jobs)}
     # label -> the evaluate arguments of its policy, per training seed (None: PFM, which is not trained)
     policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}

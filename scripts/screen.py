@@ -63,20 +63,23 @@ def train_and_screen(label: str, overrides: list[str], seed: int, args) -> None:
 def summarise(args, variants: dict[str, list[str]]) -> list[dict]:
     pfm = {cell_of(r): metrics_row(r["metrics"]) for r in collect_results(args.out / "pfm")}
     rows = [{"variant": "PFM", "policy": "-", "overrides": "agent=pfm", "seeds": 1,
-             "cells": {c: pfm[key]["escape_pct"] for c, key in cell_keys(args.cells) if key in pfm}}]
+             "cells": {c: pfm[key]["escape_pct"] for c, key in cell_keys(args.cells) if key in pfm},
+             "reward_per_step": {c: pfm[key]["reward_per_step"] for c, key in cell_keys(args.cells) if key in pfm}}]
     for label, overrides in variants.items():
         runs = [args.out / f"{label}_seed{s}" for s in args.seeds if (args.out / f"{label}_seed{s}" / "metrics.json").is_file()]
         trains = [json.loads((run / "metrics.json").read_text())["train"] for run in runs]
         for policy, recorded in (("actor", "sr2l_actor"), ("deployed", "sr2l")):  # as evaluation.json names them
-            cells = {}
+            cells, rewards = {}, {}
             for c, key in cell_keys(args.cells):
-                found = [metrics_row(r["metrics"])["escape_pct"] for run in runs
+                found = [metrics_row(r["metrics"]) for run in runs
                          for r in collect_results(run / "screen") if r["policy"] == recorded and cell_of(r) == key]
                 if found:
-                    cells[c] = round(sum(found) / len(found), 1)
-                    cells[c + " range"] = [min(found), max(found)]
+                    escapes = [f["escape_pct"] for f in found]
+                    cells[c] = round(sum(escapes) / len(escapes), 1)
+                    cells[c + " range"] = [min(escapes), max(escapes)]
+                    rewards[c] = round(sum(f["reward_per_step"] for f in found) / len(found), 4)
             rows.append({"variant": label, "policy": policy, "overrides": " ".join(overrides), "seeds": len(runs),
-                         "cells": cells, "train_wall_s": mean([t["wall_s"] for t in trains]),
+                         "cells": cells, "reward_per_step": rewards, "train_wall_s": mean([t["wall_s"] for t in trains]),
                          "env_steps": mean([t["num_timesteps"] for t in trains]),
                          "steps_per_s": mean([t["steps_per_s"] for t in trains]),
                          "counterfactual_us_per_step": mean([t.get("counterfactual_us_per_step") for t in trains])})
@@ -95,7 +98,7 @@ def cell_keys(cells: list[str]):
 
 
 def table(rows: list[dict], args) -> list[str]:
-    header = ["variant", "policy", "seeds", *args.cells, "mean", "train wall s", "env steps", "steps/s",
+    header = ["variant", "policy", "seeds", *args.cells, "mean", f"reward/step {args.reward_cell}", "train wall s", "env steps", "steps/s",
               "counterfactuals us/step", "overrides"]
     body = []
     for row in rows:
@@ -105,7 +108,8 @@ def table(rows: list[dict], args) -> list[str]:
         shown = [s if not sp or sp[0] == sp[1] else f"{s} ({sp[0]:g}-{sp[1]:g})" for s, sp in zip(shown, spread)]
         known = [v for v in values if v is not None]
         body.append([row["variant"], row["policy"], row["seeds"], *shown,
-                     f"{sum(known) / len(known):.1f}" if known else "-", row.get("train_wall_s", ""),
+                     f"{sum(known) / len(known):.1f}" if known else "-",
+                     row["reward_per_step"].get(args.reward_cell, "-"), row.get("train_wall_s", ""),
                      row.get("env_steps", ""), row.get("steps_per_s", ""), row.get("counterfactual_us_per_step") or "",
                      f"`{row['overrides']}`" if row["overrides"] else "(paper one-step)"])
     return [f"# Screen: {args.episodes} training episodes, escape % on {args.eval_episodes} paired episodes a cell "
@@ -120,6 +124,7 @@ def main(argv=None) -> None:
     parser.add_argument("--episodes", type=int, default=300, help="training episodes")
     parser.add_argument("--eval-episodes", type=int, default=300)
     parser.add_argument("--cells", nargs="+", default=SCREEN_CELLS, help="V',R',pursuers")
+    parser.add_argument("--reward-cell", default="1.5,1.5,30", help="the cell whose reward per step is shown")
     parser.add_argument("--out", type=Path, default=ROOT / "outputs" / "screen")
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--analyse-only", action="store_true")

@@ -19,14 +19,14 @@ from cep.sim.checks import ParameterError
 def test_the_counterfactual_actions_cycle_other_perturbed_uniform():
     actor, planner = np.array([0.5, -0.5], np.float32), np.array([1.0, 0.0], np.float32)
     rng = np.random.default_rng(3)
-    out = counterfactual_actions(5, actor, planner, executed=actor, rng=rng, noise=0.3)
+    out = counterfactual_actions(5, actor, planner, stored=actor, rng=rng, noise=0.3)
     expected_rng = np.random.default_rng(3)
     perturbed_1 = np.clip(actor + expected_rng.normal(0, 0.3, 2), -1, 1)
     uniform = expected_rng.uniform(-1, 1, 2)
     perturbed_2 = np.clip(actor + expected_rng.normal(0, 0.3, 2), -1, 1)
     np.testing.assert_allclose(out, np.array([planner, perturbed_1, uniform, planner, perturbed_2]), rtol=1e-6)
-    # the planner acted: the actor's action is the one not executed
-    out = counterfactual_actions(1, actor, planner, executed=planner, rng=rng, noise=0.3)
+    # the main buffer gets the planner's action (store_action=executed on a take-over): the actor's is the other
+    out = counterfactual_actions(1, actor, planner, stored=planner, rng=rng, noise=0.3)
     np.testing.assert_array_equal(out, [actor])
     assert counterfactual_actions(0, actor, planner, actor, rng, 0.3).shape == (0, 2)
 
@@ -108,6 +108,22 @@ def test_sr2l_stores_k_counterfactuals_per_step_labelled_by_the_estimator():
     np.testing.assert_allclose(side.rewards[:600, 0], np.asarray(seen, np.float32))
     assert model.replay_buffer.size() == 200  # the executed transitions are untouched
     assert model.counterfactual_seconds > 0
+
+
+def test_the_first_counterfactual_is_the_action_the_main_buffer_does_not_get():
+    planner_actions = []
+
+    class Recording(SR2L):
+        def _prepare_counterfactuals(self, actor_action, choice):
+            planner_actions.append(choice.planner_action[0].copy())
+            super()._prepare_counterfactuals(actor_action, choice)
+
+    model = small_sr2l(Scaffold(counterfactuals=1), cls=Recording)  # store_action=actor: the planner's is the other
+    model.learn(total_timesteps=150)
+    stats = model.pop_scaffold_stats()
+    assert 0 < stats["takeover_rate"] < 1  # both cases occur
+    np.testing.assert_allclose(model.replay_buffer.side.actions[:150, 0],
+                               model.policy.scale_action(np.array(planner_actions)), atol=1e-6)
 
 
 def test_counterfactuals_are_reproducible_with_the_seed():

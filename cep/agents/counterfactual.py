@@ -2,8 +2,9 @@
 
 SR2L's one-step estimator (:func:`cep.sim.reward.predict_step`) labels any action without
 stepping the simulation, so every visited state can carry K extra transitions besides the one
-executed: the one of {actor's, planner's} action that was not executed, a Gaussian perturbation of
-the actor's, and a uniform sample, cycling in that order. They live in a side buffer that the
+stored: the one of {actor's, planner's} action that the main buffer does not get (with the default
+``store_action=actor`` the planner's, labelled with its own estimate r_p), a Gaussian perturbation
+of the actor's, and a uniform sample, cycling in that order. They live in a side buffer that the
 replay buffer samples in proportion to its share of all stored transitions, so the main buffer's
 sequences (and n-step returns) stay intact; side transitions are always one-step.
 
@@ -29,11 +30,12 @@ from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
 
 
-def counterfactual_actions(k: int, actor_action: np.ndarray, planner_action: np.ndarray, executed: np.ndarray,
+def counterfactual_actions(k: int, actor_action: np.ndarray, planner_action: np.ndarray, stored: np.ndarray,
                            rng: np.random.Generator, noise: float) -> np.ndarray:
-    """K actions in [-1, 1]^2, cycling through: the one of {actor's, planner's} not executed (the planner's when
-    both coincide), the actor's plus N(0, noise^2) per component (clipped), a uniform sample."""
-    other = planner_action if np.array_equal(executed, actor_action) else actor_action
+    """K actions in [-1, 1]^2, cycling through: the one of {actor's, planner's} that the main buffer does not get
+    this step (``stored`` is the one it gets; the planner's when both coincide), the actor's plus N(0, noise^2) per
+    component (clipped), a uniform sample."""
+    other = planner_action if np.array_equal(stored, actor_action) else actor_action
     out = np.empty((k, 2), dtype=np.float32)
     for j in range(k):
         kind = j % 3

@@ -287,11 +287,11 @@ class SR2L(SAC):
         """Before the step: K actions per env and their one-step estimates, from what the evader senses now."""
         start = time.perf_counter()
         self._pending = []
+        stored = choice.executed if self.scaffold.store_action == "executed" else actor_action
         for i, env in enumerate(self._inner_envs()):
             sensed = env.sensed
             actions = counterfactual_actions(self.scaffold.counterfactuals, actor_action[i], choice.planner_action[i],
-                                             choice.executed[i], self._counterfactual_rng,
-                                             self.scaffold.counterfactual_noise)
+                                             stored[i], self._counterfactual_rng, self.scaffold.counterfactual_noise)
             executed = predict_reward(sensed, choice.executed[i], env.boundary, env.reward_params)
             estimates = [Estimate(*predict_step(sensed, a, env.boundary, env.reward_params)) for a in actions]
             self._pending.append((actions, estimates, executed, int(sensed.t)))

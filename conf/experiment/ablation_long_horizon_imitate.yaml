@@ -1,0 +1,8 @@
+# @package _global_
+# Ablation: long_horizon with the scaffold distilled into the actor (agent.scaffold.imitate = 1).
+defaults:
+  - long_horizon
+
+agent:
+  scaffold:
+    imitate: 1.0

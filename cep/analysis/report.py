@@ -140,6 +140,9 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
              "`iac` plain SAC. One training seed: escape % (95% CI). Several: the mean over seeds [lowest-highest "
              "seed].", ""]
     agents = list(dict.fromkeys(r["agent"] for r in rows))
+    lines += ["## Counts (of the cells evaluated)", "", *markdown_table(
+        ["policy", "seed", "cells", "meet the paper", "at or above PFM", "escape time at or below the paper"],
+        count_rows(rows)), ""]
     for agent in agents:
         mine = [r for r in rows if r["agent"] == agent]
         seeds = list(dict.fromkeys(r.get("seed") for r in mine))
@@ -169,6 +172,16 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
     md_path = out_dir / "table1.md"
     md_path.write_text("\n".join(lines))
     return csv_path, md_path
+
+
+def count_rows(rows: list[dict]) -> list[list]:
+    """Per policy and training seed: cells, meeting the paper, at or above PFM, escape time at or below the paper."""
+    out = []
+    for agent in dict.fromkeys(r["agent"] for r in rows if r["agent"] != "pfm"):
+        for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
+            c = table1_counts([r for r in rows if r["agent"] != agent or r.get("seed") == seed], agent)
+            out.append([agent, seed, c["cells"], c["meets_paper"], c["at_or_above_pfm"], c["time_at_or_below_paper"]])
+    return out
 
 
 def _escape_text(found: list[dict]) -> str:

@@ -120,6 +120,8 @@ def main(argv=None) -> None:
 
     train_metrics = json.loads((sr2l_run / "metrics.json").read_text())
     timing["reproduction_s"] = round(sum(timing.values()), 1)
+    timing["note"] = ("wall seconds of each step of this invocation; a step whose results existed (a finished run, "
+                      "evaluated cells) was skipped and took only its start-up")
     timing["sr2l_training_inside_s"] = train_metrics["train"]["wall_s"]
     (report / "timing.json").write_text(json.dumps(timing, indent=2))
     (report / "sr2l_metrics.json").write_text(json.dumps(train_metrics, indent=2))

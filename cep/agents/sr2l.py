@@ -11,11 +11,10 @@ decision for a batch of envs; training (:class:`SR2L`) and deployment
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable, Optional, Sequence
-
 import time
 import warnings
+from dataclasses import dataclass
+from typing import Callable, Optional, Sequence
 
 import numpy as np
 import torch as th
@@ -34,7 +33,7 @@ PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
 FADES = ("hard", "linear")
 REWARDS = ("estimate", "env")
-MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each costs one estimate, ~2 us, and a side transition)
+MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~45 us a step here: an estimate and a side transition)
 MAX_IMITATE = 100.0
 
 

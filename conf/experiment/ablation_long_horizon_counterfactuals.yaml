@@ -3,6 +3,7 @@
 # by the estimator's one-step difference, predicted captures charged the horizon penalty).
 defaults:
   - long_horizon
+  - override /agent: sr2l
 
 agent:
   scaffold:

@@ -33,7 +33,7 @@ PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
 FADES = ("hard", "linear")
 REWARDS = ("estimate", "env")
-MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~45 us a step here: an estimate and a side transition)
+MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~16 us a step here: an estimate and a side transition)
 MAX_IMITATE = 100.0
 
 

@@ -1,7 +1,7 @@
 """Probe: what counterfactual reflection costs per SR2L step (K = 0 vs 4), warm-up steps (no gradient step).
 
     python outputs/report/research/probes/counterfactual_cost.py
-Measured 2026-12-14 on the idle 2-core machine: K = 4 adds 177 us a step (counterfactual_seconds / steps).
+Measured 2026-12-15 00:52 (load average 0.9, 2 cores): K = 4 adds 64.4 us a step (counterfactual_seconds / steps).
 """
 import time
 

@@ -57,7 +57,7 @@ def test_several_training_seeds_are_shown_as_mean_and_range_and_counted_per_seed
     csv_path, md_path = write_table1(rows, tmp_path / "out")
     md = md_path.read_text()
     assert "## SR2L (training seeds 0, 1)" in md and "| 1, 1 | - / 100 |" in md
-    assert "75.0 [70-80] / 77 | 95 / 199.2" in md
+    assert "75.0 [70-80] / 77 | 95.0 / 199.2" in md
     assert "| sr2l | 0 | 1 | 1 | 1 | 1 |" in md and "| sr2l | 1 | 1 | 0 | 0 | 1 |" in md
     assert "Seed 0: 1 cells: 1 meet the paper's escape rate, 1 are at or above PFM" in md
     assert "Seed 1: 1 cells: 0 meet the paper's escape rate, 0 are at or above PFM" in md

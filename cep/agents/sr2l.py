@@ -364,4 +364,5 @@ class SR2L(SAC):
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f",
                                                   "_inner_cache", "capture_penalty", "_pending", "_imitation_obs",
+                                                  "counterfactual_seconds", "counterfactuals_stored",
                                                   "_imitation_actions", "_imitation_next", "_imitation_count"]

@@ -198,8 +198,9 @@ def _escape_text(found: list[dict]) -> str:
 
 def _time_text(found: list[dict]) -> str:
     times = [x["escape_time"] for x in found if x.get("escape_time") is not None]
-    return "-" if not times else f"{sum(times) / len(times):.1f}".removesuffix(".0") if len(times) > 1 \
-        else f"{times[0]:g}"
+    if not times:
+        return "-"
+    return f"{times[0]:g}" if len(times) == 1 else f"{sum(times) / len(times):.1f}"
 
 
 def default_cell_table(rows: list[dict], cell: Cell) -> list[str]:

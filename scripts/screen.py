@@ -68,11 +68,11 @@ def summarise(args, variants: dict[str, list[str]]) -> list[dict]:
     for label, overrides in variants.items():
         runs = [args.out / f"{label}_seed{s}" for s in args.seeds if (args.out / f"{label}_seed{s}" / "metrics.json").is_file()]
         trains = [json.loads((run / "metrics.json").read_text())["train"] for run in runs]
+        results = [r for run in runs for r in collect_results(run / "screen")]
         for policy, recorded in (("actor", "sr2l_actor"), ("deployed", "sr2l")):  # as evaluation.json names them
             cells, rewards = {}, {}
             for c, key in cell_keys(args.cells):
-                found = [metrics_row(r["metrics"]) for run in runs
-                         for r in collect_results(run / "screen") if r["policy"] == recorded and cell_of(r) == key]
+                found = [metrics_row(r["metrics"]) for r in results if r["policy"] == recorded and cell_of(r) == key]
                 if found:
                     escapes = [f["escape_pct"] for f in found]
                     cells[c] = round(sum(escapes) / len(escapes), 1)

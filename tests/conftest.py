@@ -60,6 +60,21 @@ def smoke(compose):
     return lambda *overrides: compose("debug=smoke", *overrides)
 
 
+@pytest.fixture(scope="session")
+def run_folder():
+    """``run_folder(cfg, folder)``: ``folder`` made a run folder of ``cfg`` (its config.yaml and an untrained model.zip),
+    enough for the commands to load and play it; returns the folder."""
+    from cep.runs.config import save_run_config
+    from cep.runs.train import build_model, make_vec_env
+
+    def make(cfg, folder):
+        folder.mkdir(parents=True)
+        save_run_config(cfg, folder / "config.yaml")
+        build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(folder / "model.zip")
+        return folder
+    return make
+
+
 @pytest.fixture
 def fixed_actor():
     """``fixed_actor(action)``: an SR2L model class whose deterministic actor always says ``action``."""

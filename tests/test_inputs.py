@@ -18,7 +18,7 @@ import pytest
 from shapely.geometry import Polygon
 
 from cep.runs import evaluate, train
-from cep.runs.config import ConfigError, check_environment, save_run_config
+from cep.runs.config import ConfigError, check_environment
 from cep.sim.checks import ParameterError
 from cep.sim.env import ConfinementEscapeEnv
 
@@ -227,14 +227,8 @@ def test_the_start_up_env_check_names_the_config_key_not_the_env_keyword(command
     assert _refusal(command).name == key
 
 
-def test_evaluating_a_model_refuses_env_and_agent_values_that_would_be_ignored(tmp_path, smoke):
-    from cep.runs.train import build_model, make_vec_env
-
-    run = tmp_path / "run"
-    run.mkdir()
-    cfg = smoke("env.n_rays=36")
-    save_run_config(cfg, run / "config.yaml")
-    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
+def test_evaluating_a_model_refuses_env_and_agent_values_that_would_be_ignored(tmp_path, smoke, run_folder):
+    run = run_folder(smoke("env.n_rays=36"), tmp_path / "run")
     evaluate.check_command([f"model={run}", "pursuers=10", "arena=star"])  # the game's setting is the command's
     for override, key in [("env.n_rays=36", "env.n_rays"), ("env.n_rays=72", "env.n_rays"),
                           ("agent.scaffold.beta=50", "agent.scaffold.beta"),
@@ -311,14 +305,8 @@ def test_the_command_line_refuses_with_one_line_and_exit_status_2(tmp_path, args
 
 
 @pytest.mark.slow
-def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, smoke):
-    from cep.runs.train import build_model, make_vec_env
-
-    run = tmp_path / "run"
-    run.mkdir()
-    cfg = smoke("env.n_rays=36")
-    save_run_config(cfg, run / "config.yaml")
-    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
+def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, smoke, run_folder):
+    run = run_folder(smoke("env.n_rays=36"), tmp_path / "run")
     elsewhere = tmp_path / "cwd"
     elsewhere.mkdir()
     proc = subprocess.run([sys.executable, "-m", "cep.evaluate", f"model={run}", "env.n_rays=36"], cwd=elsewhere,

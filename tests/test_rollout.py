@@ -38,17 +38,9 @@ def test_bad_arguments_are_one_line_and_exit_2(argv, message, tmp_path, capsys):
 
 
 @pytest.fixture(scope="module")
-def untrained_run(tmp_path_factory, smoke):
+def untrained_run(tmp_path_factory, smoke, run_folder):
     """A run folder (config.yaml + an untrained SR2L model.zip): enough for the command to load and play it."""
-    from cep.runs.config import save_run_config
-    from cep.runs.train import build_model, make_vec_env
-
-    run = tmp_path_factory.mktemp("rollout") / "run"
-    run.mkdir()
-    cfg = smoke("env.t_max=30")
-    save_run_config(cfg, run / "config.yaml")
-    build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(run / "model.zip")
-    return run
+    return run_folder(smoke("env.t_max=30"), tmp_path_factory.mktemp("rollout") / "run")
 
 
 @pytest.mark.parametrize("which", ["folder", "zip"])

@@ -291,7 +291,7 @@ class SR2L(SAC):
             sensed = env.sensed
             actions = counterfactual_actions(self.scaffold.counterfactuals, actor_action[i], choice.planner_action[i],
                                              stored[i], self._counterfactual_rng, self.scaffold.counterfactual_noise)
-            executed = predict_reward(sensed, choice.executed[i], env.boundary, env.reward_params)
+            executed = choice.r_p[i] if choice.takeover[i] else choice.r_r[i]  # the executed action's estimate
             estimates = [Estimate(*predict_step(sensed, a, env.boundary, env.reward_params)) for a in actions]
             self._pending.append((actions, estimates, executed, int(sensed.t)))
         self.counterfactual_seconds += time.perf_counter() - start

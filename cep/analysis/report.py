@@ -161,7 +161,7 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
     for agent in (a for a in agents if a != "pfm"):
         lines += [f"## Where {agent} falls short (of the paper at its precision, or of PFM)", ""]
         for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
-            of_seed = [r for r in rows if r["agent"] != agent or r.get("seed") == seed]
+            of_seed = _of_seed(rows, agent, seed)
             counts = table1_counts(of_seed, agent, versus) if versus else table1_counts(of_seed, agent, "none")
             lines += [(f"Seed {seed}: " if seed is not None else "")
                       + f"{counts['cells']} cells: {counts['meets_paper']} meet the paper's escape rate, "
@@ -174,12 +174,17 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
     return csv_path, md_path
 
 
+def _of_seed(rows: list[dict], agent: str, seed: int | None) -> list[dict]:
+    """``agent``'s rows of one training seed, beside every other policy's rows."""
+    return [r for r in rows if r["agent"] != agent or r.get("seed") == seed]
+
+
 def count_rows(rows: list[dict]) -> list[list]:
     """Per policy and training seed: cells, meeting the paper, at or above PFM, escape time at or below the paper."""
     out = []
     for agent in dict.fromkeys(r["agent"] for r in rows if r["agent"] != "pfm"):
         for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
-            c = table1_counts([r for r in rows if r["agent"] != agent or r.get("seed") == seed], agent)
+            c = table1_counts(_of_seed(rows, agent, seed), agent)
             out.append([agent, seed, c["cells"], c["meets_paper"], c["at_or_above_pfm"], c["time_at_or_below_paper"]])
     return out
 

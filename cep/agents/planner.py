@@ -45,13 +45,23 @@ class PotentialField:
         Only F's direction matters, so the gains enter scaled by the larger of them: the same action for
         any common scale of k_p and k_b (no overflow for huge gains, no zero force for tiny ones).
         """
-        scale = max(self.k_p, self.k_b) or 1.0
-        fx, fy = _net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
-                            self.k_p / scale, self.k_b / scale)
-        norm = math.hypot(fx, fy)
-        if norm < _EPS:
-            return np.zeros(2, dtype=np.float32)
-        return np.array((fx / norm, fy / norm), dtype=np.float32)
+        ax, ay = direction(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
+                           self.k_p, self.k_b)
+        return np.array((ax, ay), dtype=np.float32)
+
+
+@njit(cache=True)
+def direction(evader, pursuers, boundary_point, k_p, k_b):
+    """F's unit direction (0, 0 where F vanishes): the action of :meth:`PotentialField.action`, compiled for
+    callers that plan ahead (:mod:`cep.agents.lookahead`)."""
+    scale = max(k_p, k_b)
+    if scale == 0.0:
+        scale = 1.0
+    fx, fy = _net_force(evader, pursuers, boundary_point, k_p / scale, k_b / scale)
+    norm = math.hypot(fx, fy)
+    if norm < _EPS:
+        return 0.0, 0.0
+    return fx / norm, fy / norm
 
 
 @njit(cache=True)

@@ -23,6 +23,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
                                        counterfactual_label)
+from cep.agents.lookahead import predicted_return
 from cep.agents.planner import PotentialField
 from cep.sim import checks
 from cep.sim.env import ConfinementEscapeEnv
@@ -35,6 +36,8 @@ FADES = ("hard", "linear")
 REWARDS = ("estimate", "env")
 MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~16 us a step here: an estimate and a side transition)
 MAX_IMITATE = 100.0
+MAX_LOOKAHEAD = 100  # steps; a rollout costs ~10 us a call plus ~2-3 us a step here (two a step, under load)
+MAX_CAPTURE_COST = 1e6
 
 
 @dataclass
@@ -64,6 +67,10 @@ class Scaffold:
     # distil the scaffold (beyond the paper): after each SAC update, one actor step on
     # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off
     imitate: float = 0.0
+    # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
+    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward
+    lookahead: int = 1
+    lookahead_capture_cost: float = 10.0  # what a capture predicted within the lookahead costs (a step's regret < 1)
 
     def check(self) -> "Scaffold":
         """Raise :class:`cep.sim.checks.ParameterError` naming the first bad field; return self."""
@@ -85,6 +92,10 @@ class Scaffold:
         checks.integer("counterfactuals", self.counterfactuals, low=0, high=MAX_COUNTERFACTUALS)
         checks.positive("counterfactual_noise", self.counterfactual_noise, high=2.0)
         checks.number("imitate", self.imitate, low=0.0, high=MAX_IMITATE)
+        checks.integer("lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
+        checks.number("lookahead_capture_cost", self.lookahead_capture_cost, low=0.0, high=MAX_CAPTURE_COST)
+        checks.require(self.lookahead == 1 or self.comparator == "estimator", "lookahead", self.lookahead,
+                       "a lookahead scores actions with the reward estimator: it needs comparator=estimator")
         return self
 
 
@@ -141,6 +152,12 @@ def scaffold_step(envs: Sequence[ConfinementEscapeEnv], actor_action: np.ndarray
         r_p[i] = predict_reward(sensed, planner_action[i], env.boundary, env.reward_params)
     if scaffold.comparator == "critic":
         score_r, score_p = critic_values(obs, actor_action, planner_action)
+    elif scaffold.lookahead > 1:
+        score_r, score_p = np.empty(n), np.empty(n)
+        for i, env in enumerate(envs):
+            for score, action in ((score_r, actor_action[i]), (score_p, planner_action[i])):
+                score[i] = predicted_return(env.sensed, action, planner, env.boundary, env.reward_params,
+                                            scaffold.lookahead, scaffold.lookahead_capture_cost)
     else:
         score_r, score_p = r_r, r_p
     eps, beta = scaffold.epsilon, scaffold.beta

@@ -107,8 +107,13 @@ def outcome(closest: float, capture_radius: float, inside_next: bool, evader: np
 
 def reward_value(regret_value: float, escaped: bool, captured: bool, params: RewardParams) -> float:
     """The reward of a step: ``sign * regret`` (Eq. reward), plus the optional terminal terms."""
-    return (params.sign * regret_value + (params.escape_bonus if escaped else 0.0)
-            - (params.capture_penalty if captured else 0.0))
+    return step_reward(regret_value, escaped, captured, params.sign, params.escape_bonus, params.capture_penalty)
+
+
+@njit(cache=True)
+def step_reward(regret_value, escaped, captured, sign, escape_bonus, capture_penalty):
+    """:func:`reward_value` on plain numbers, for compiled callers."""
+    return sign * regret_value + (escape_bonus if escaped else 0.0) - (capture_penalty if captured else 0.0)
 
 
 def predict_step(sensed: Sensed, action: np.ndarray, boundary: Boundary,
@@ -118,11 +123,11 @@ def predict_step(sensed: Sensed, action: np.ndarray, boundary: Boundary,
     The evader moves by the action for ``dt``; each sensed pursuer moves at its sensed velocity.
     It equals the env's step whenever no sensed pursuer turns during the step.
     """
-    r, escaped, captured = _predicted_regret(
+    r, escaped, captured = predicted_transition(
         float(sensed.t + 1), float(params.t_max), sensed.evader_position, sensed.pursuer_positions,
         sensed.pursuer_velocities, sensed.boundary_distance, np.asarray(action, dtype=np.float64),
         params.evader_max_speed, params.evader_sensing_radius, params.dt, params.capture_radius,
-        boundary.a, boundary.e, boundary.inv_ee)
+        boundary.a, boundary.e, boundary.inv_ee)[:3]
     return reward_value(r, escaped, captured, params), bool(escaped), bool(captured)
 
 
@@ -132,18 +137,23 @@ def predict_reward(sensed: Sensed, action: np.ndarray, boundary: Boundary, param
 
 
 @njit(cache=True)
-def _predicted_regret(t_next, t_max, evader, pursuers, pursuer_velocities, boundary_distance, action,
-                      evader_max_speed, max_range, dt, capture_radius, edge_starts, edge_vectors, inv_edge_sq):
+def predicted_transition(t_next, t_max, evader, pursuers, pursuer_velocities, boundary_distance, action,
+                         evader_max_speed, max_range, dt, capture_radius, edge_starts, edge_vectors, inv_edge_sq):
     """One compiled call for the estimator (it runs twice per SR2L training step): the predicted
-    positions, then the same :func:`regret` and :func:`outcome` the env uses."""
+    positions, then the same :func:`regret` and :func:`outcome` the env uses.
+
+    Returns (regret, escaped, captured, evader_next, pursuers_next, signed d_b next, nearest x, nearest y):
+    the predicted state too, for a planner that looks further ahead (:mod:`cep.agents.lookahead`).
+    """
     evader_next = evader + evader_velocity(action, evader_max_speed) * dt
     pursuers_next = pursuers + pursuer_velocities * dt
-    dist, _, _, inside = nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
+    dist, bx, by, inside = nearest_point(evader_next[0], evader_next[1], edge_starts, edge_vectors, inv_edge_sq)
+    signed = dist if inside else -dist
     r = regret(t_next, t_max, evader, evader_next, pursuers, pursuers_next, pursuer_velocities, boundary_distance,
-               dist if inside else -dist, evader_max_speed, max_range, dt)
+               signed, evader_max_speed, max_range, dt)
     escaped, captured = outcome(min_distance_during_step(pursuers, pursuers_next, evader, evader_next),
                                 capture_radius, inside, evader, evader_next, edge_starts, edge_vectors, inv_edge_sq)
-    return r, escaped, captured
+    return r, escaped, captured, evader_next, pursuers_next, signed, bx, by
 
 
 @njit(cache=True)

@@ -1,0 +1,10 @@
+# @package _global_
+# Ablation (beyond the paper): the scaffold's comparator over a horizon. Each action is scored by its predicted
+# return over 3 steps (the action, then the planner's; pursuers at their sensed velocity; a predicted capture
+# costs agent.scaffold.lookahead_capture_cost) instead of its one-step reward. cep/agents/lookahead.py.
+defaults:
+  - override /agent: sr2l
+
+agent:
+  scaffold:
+    lookahead: 3

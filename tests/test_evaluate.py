@@ -96,3 +96,41 @@ def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_
     again = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0
     assert (tmp_path / "V1.0_R1.0_m10" / "evaluation.json").stat().st_mtime_ns == stamp  # skipped, not redone
+
+
+def test_deploy_changes_only_the_test_time_scaffold_and_is_recorded(tmp_path, compose, smoke_run):
+    """deploy.beta / deploy.lookahead: the same episodes as the trained model with its scaffold replaced by hand."""
+    from dataclasses import replace
+
+    from cep.agents.policies import DeployedSR2L
+    from cep.agents.sr2l import SR2L
+    from cep.runs.episodes import read_episodes, run_episodes, seed_bank
+
+    cfg = compose(f"model={smoke_run}", "eval.episodes=6", "pursuers=40", "deploy.lookahead=3", "deploy.beta=0",
+                  entry="evaluate")
+    result = evaluate(cfg, tmp_path / "redeployed")
+    assert result["deploy"] == {"beta": 0.0, "lookahead": 3}
+    model = SR2L.load(smoke_run / "model.zip", device="cpu")
+    assert (model.scaffold.beta, model.scaffold.lookahead) == (10.0, 1)  # the run itself is untouched
+    model.scaffold = replace(model.scaffold, beta=0.0, lookahead=3)
+    by_hand = run_episodes(result["env"], DeployedSR2L(model), seed_bank(cfg.eval.seed, 6))
+    assert [(e.steps, e.total_reward, e.planner_steps) for e in read_episodes(
+        tmp_path / "redeployed" / "episodes.csv")] == [(e.steps, e.total_reward, e.planner_steps) for e in by_hand]
+    plain = evaluate(compose(f"model={smoke_run}", "eval.episodes=2", entry="evaluate"), tmp_path / "plain")
+    assert "deploy" not in plain
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["eval.policy=actor", "deploy.beta=5"], r"deploy.beta=5.0: changes the scaffold of an SR2L run deployed .* "
+                                              r"this policy is sr2l_actor"),
+    (["deploy.lookahead=0"], r"deploy.lookahead=0: must be an integer in \[1, 100\]"),
+    (["deploy.beta=101"], r"deploy.beta=101.0: must be a finite number in \[0, 100\]"),
+])
+def test_a_deploy_value_the_run_cannot_take_is_refused_before_any_job(overrides, message, smoke_run):
+    with pytest.raises(ConfigError, match=message):
+        evaluate_mod.check_command([f"model={smoke_run}", *overrides])
+
+
+def test_deploy_needs_an_sr2l_run(tmp_path, compose):
+    with pytest.raises(ConfigError, match="deploy.beta=5.0: changes the scaffold .* this policy is pfm"):
+        evaluate(compose("agent=pfm", "deploy.beta=5", entry="evaluate"), tmp_path / "pfm")

@@ -30,7 +30,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import cep.conf
 from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES
-from cep.agents.sr2l import Scaffold
+from cep.agents.sr2l import MAX_LOOKAHEAD, Scaffold
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
@@ -536,10 +536,33 @@ class _SeedBank:
 
 
 @dataclass
+class DeployConfig:
+    """An SR2L run deployed with another scaffold setting than it was trained with (cep.evaluate only); null: the
+    run's own. The trained actor is unchanged; only Algorithm 1's test-time choice differs."""
+
+    beta: Optional[float] = None  # agent.scaffold.beta at deployment, in [0, 100]
+    lookahead: Optional[int] = None  # agent.scaffold.lookahead at deployment, in [1, 100] (needs the estimator)
+
+    def check(self) -> None:
+        if self.beta is not None:
+            checks.number("deploy.beta", self.beta, low=0.0, high=100.0)
+        if self.lookahead is not None:
+            checks.integer("deploy.lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
+
+    def overrides(self) -> dict:
+        """The scaffold fields to replace: those set."""
+        return {k: v for k, v in asdict(self).items() if v is not None}
+
+
+@dataclass
 class EvaluateRun(Config):
     """``python -m cep.evaluate`` (conf/evaluate.yaml)."""
 
     model: Optional[str] = None  # a trained run folder (or its model.zip) to evaluate; null with agent=pfm
+    deploy: DeployConfig = field(default_factory=DeployConfig)  # deploy.beta, deploy.lookahead: see DeployConfig
+
+    def _sections(self) -> list:
+        return [self.deploy]
 
     def ignored(self, key: str) -> str | None:
         if key == "seed":

@@ -5,10 +5,12 @@
     python -m cep.evaluate agent=iac model=outputs/.../<run>           # an IAC run (the name labels the results)
     python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1            # the planner in a Table 1 cell
     python -m cep.evaluate model=<run> arena=star eval.episodes=1000
+    python -m cep.evaluate model=<run> deploy.lookahead=3 deploy.beta=0   # the same actor, another test-time scaffold
 
 Any arena, pursuer count and ratios can be set; ``env.*`` (the observation and reward model)
 comes from the run's own config, so the policy sees what it was trained on (with ``model=``, a
-value given for ``env.*``, ``agent.sac.*``, ``agent.scaffold.*`` or ``agent.planner.*`` is refused). Episodes run in
+value given for ``env.*``, ``agent.sac.*``, ``agent.scaffold.*`` or ``agent.planner.*`` is refused; an SR2L run can be
+deployed with another ``deploy.beta`` or ``deploy.lookahead`` than it was trained with). Episodes run in
 lockstep batches (one batched network call per step). The output folder gets ``evaluation.json``
 (:func:`evaluate_policy`'s result: rates with 95% Wilson intervals, mean escape time, mean reward
 per step, the planner's take-over rate) and ``episodes.csv`` (one row per seed). A folder that
@@ -26,12 +28,13 @@ from typing import Sequence
 
 import numpy as np
 
-from cep.agents.policies import PlannerPolicy, Policy, load_policy, model_path, saved_agent
+from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
 from cep.runs.config import Config, ConfigError, EvaluateRun, check_environment, hydra_entry, load_run_config, \
     precheck
 from cep.runs.episodes import Episode, run_episodes, seed_bank
 from cep.runs.records import write_json, write_rows
 from cep.runs.stats import wilson_interval
+from cep.sim.checks import ParameterError
 
 log = logging.getLogger("cep.evaluate")
 RESULT_FILE = "evaluation.json"
@@ -118,18 +121,40 @@ def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
     """The policy to evaluate, the config to evaluate it in, and its model path.
 
     ``model=<run>``: its policy (``eval.policy``), in the command line's arena, pursuers and ratios
-    but with the run's own ``env.*`` (:func:`resolve_model`); agent=pfm: the planner.
+    but with the run's own ``env.*`` (:func:`resolve_model`) and, for an SR2L run deployed, ``deploy.*`` in its
+    scaffold (:func:`redeploy`); agent=pfm: the planner.
     """
     cfg, zip_path = resolve_model(cfg)
     if zip_path is None:
-        return PlannerPolicy(cfg.agent.planner.build()), cfg, None
-    return load_policy(zip_path, cfg.eval.policy, cfg.device), cfg, str(zip_path)
+        policy = PlannerPolicy(cfg.agent.planner.build())
+    else:
+        policy = load_policy(zip_path, cfg.eval.policy, cfg.device)
+    redeploy(policy, cfg.deploy.overrides())
+    return policy, cfg, None if zip_path is None else str(zip_path)
+
+
+def redeploy(policy: Policy, overrides: dict) -> None:
+    """Replace the deployed scaffold's ``overrides`` (``deploy.*``) in ``policy``; ConfigError naming the key where
+    the policy is no deployed SR2L or the scaffold refuses the value."""
+    if not overrides:
+        return
+    key, value = next(iter(overrides.items()))
+    if not isinstance(policy, DeployedSR2L):
+        raise ConfigError(f"deploy.{key}", value, f"changes the scaffold of an SR2L run deployed (agent=sr2l, "
+                          f"eval.policy=deployed, a scaffold that had not faded out); this policy is {policy.label}")
+    try:
+        policy.model.scaffold = replace(policy.model.scaffold, **overrides).check()
+    except ParameterError as err:
+        raise ConfigError(f"deploy.{err.name}", err.value, err.allowed) from None
 
 
 def _prepare(cfg: EvaluateRun, overrides: list[str], multirun: bool):
     """The command line's start-up check (before Hydra starts): the model and the run's env."""
     keys = [item.partition("=")[0].lstrip("+~") for item in overrides]
-    return resolve_model(cfg, keys)[0], []
+    resolved = resolve_model(cfg, keys)[0]
+    if cfg.deploy.overrides():  # load the model once here, so a deploy.* it cannot take fails before any job
+        policy_for(cfg)
+    return resolved, []
 
 
 def write_result(result: dict, episodes: Sequence[Episode], out_dir: Path, name: str = RESULT_FILE) -> dict:
@@ -153,7 +178,10 @@ def evaluate(cfg: EvaluateRun, out_dir: str | Path) -> dict:
     torch.set_num_threads(cfg.torch_threads)
     policy, cfg, model = policy_for(cfg)
     env_kwargs = check_environment(cfg)
-    result = write_result(*evaluate_policy(policy, cfg, env_kwargs, model), out_dir)
+    result, episodes = evaluate_policy(policy, cfg, env_kwargs, model)
+    if cfg.deploy.overrides():
+        result["deploy"] = cfg.deploy.overrides()  # the test-time scaffold differs from the run's own
+    result = write_result(result, episodes, out_dir)
     log.info("%s", describe(result))
     return result
 

@@ -24,7 +24,7 @@ from cep.sim.types import RewardParams, Sensed
 def predicted_return(sensed: Sensed, action: np.ndarray, planner: PotentialField, boundary: Boundary,
                      params: RewardParams, horizon: int, capture_cost: float) -> float:
     """The predicted (undiscounted) return of ``action`` then the planner's actions, over ``horizon`` steps."""
-    return _rollout(float(sensed.t), float(params.t_max), sensed.evader_position.astype(np.float64),
+    return _rollout(float(sensed.t), float(params.t_max), np.asarray(sensed.evader_position, dtype=np.float64),
                     np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
                     np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64),
                     float(sensed.boundary_distance), np.asarray(action, dtype=np.float64), int(horizon),

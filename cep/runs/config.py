@@ -23,14 +23,14 @@ import re
 import sys
 import typing
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field, fields, is_dataclass
+from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, List, Mapping, Optional, Sequence
 
 import cep.conf
 from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES
-from cep.agents.sr2l import MAX_LOOKAHEAD, Scaffold
+from cep.agents.sr2l import Scaffold
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
@@ -544,14 +544,18 @@ class DeployConfig:
     lookahead: Optional[int] = None  # agent.scaffold.lookahead at deployment, in [1, 100] (needs the estimator)
 
     def check(self) -> None:
-        if self.beta is not None:
-            checks.number("deploy.beta", self.beta, low=0.0, high=100.0)
-        if self.lookahead is not None:
-            checks.integer("deploy.lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
+        self.apply(Scaffold())  # the scaffold's own ranges; the run's own scaffold is checked when it is loaded
 
     def overrides(self) -> dict:
         """The scaffold fields to replace: those set."""
         return {k: v for k, v in asdict(self).items() if v is not None}
+
+    def apply(self, scaffold: Scaffold) -> Scaffold:
+        """``scaffold`` with the values set here, checked; ConfigError naming ``deploy.<field>`` if it refuses one."""
+        try:
+            return replace(scaffold, **self.overrides()).check()
+        except ParameterError as err:
+            raise ConfigError(f"deploy.{err.name}", err.value, err.allowed) from None
 
 
 @dataclass

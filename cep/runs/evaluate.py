@@ -29,12 +29,11 @@ from typing import Sequence
 import numpy as np
 
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
-from cep.runs.config import Config, ConfigError, EvaluateRun, check_environment, hydra_entry, load_run_config, \
+from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, hydra_entry, load_run_config, \
     precheck
 from cep.runs.episodes import Episode, run_episodes, seed_bank
 from cep.runs.records import write_json, write_rows
 from cep.runs.stats import wilson_interval
-from cep.sim.checks import ParameterError
 
 log = logging.getLogger("cep.evaluate")
 RESULT_FILE = "evaluation.json"
@@ -129,23 +128,21 @@ def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
         policy = PlannerPolicy(cfg.agent.planner.build())
     else:
         policy = load_policy(zip_path, cfg.eval.policy, cfg.device)
-    redeploy(policy, cfg.deploy.overrides())
+    redeploy(policy, cfg.deploy)
     return policy, cfg, None if zip_path is None else str(zip_path)
 
 
-def redeploy(policy: Policy, overrides: dict) -> None:
-    """Replace the deployed scaffold's ``overrides`` (``deploy.*``) in ``policy``; ConfigError naming the key where
-    the policy is no deployed SR2L or the scaffold refuses the value."""
+def redeploy(policy: Policy, deploy: DeployConfig) -> None:
+    """Put ``deploy.*`` into the deployed scaffold of ``policy``; ConfigError naming the key where the policy is no
+    deployed SR2L or its scaffold refuses the value."""
+    overrides = deploy.overrides()
     if not overrides:
         return
-    key, value = next(iter(overrides.items()))
     if not isinstance(policy, DeployedSR2L):
+        key, value = next(iter(overrides.items()))
         raise ConfigError(f"deploy.{key}", value, f"changes the scaffold of an SR2L run deployed (agent=sr2l, "
                           f"eval.policy=deployed, a scaffold that had not faded out); this policy is {policy.label}")
-    try:
-        policy.model.scaffold = replace(policy.model.scaffold, **overrides).check()
-    except ParameterError as err:
-        raise ConfigError(f"deploy.{err.name}", err.value, err.allowed) from None
+    policy.model.scaffold = deploy.apply(policy.model.scaffold)
 
 
 def _prepare(cfg: EvaluateRun, overrides: list[str], multirun: bool):

@@ -111,7 +111,7 @@ def test_deploy_changes_only_the_test_time_scaffold_and_is_recorded(tmp_path, co
     result = evaluate(cfg, tmp_path / "redeployed")
     assert result["deploy"] == {"beta": 0.0, "lookahead": 3}
     model = SR2L.load(smoke_run / "model.zip", device="cpu")
-    assert (model.scaffold.beta, model.scaffold.lookahead) == (10.0, 1)  # the run itself is untouched
+    assert (model.scaffold.beta, model.scaffold.lookahead) == (10.0, 2)  # the run itself is untouched
     model.scaffold = replace(model.scaffold, beta=0.0, lookahead=3)
     by_hand = run_episodes(result["env"], DeployedSR2L(model), seed_bank(cfg.eval.seed, 6))
     assert [(e.steps, e.total_reward, e.planner_steps) for e in read_episodes(

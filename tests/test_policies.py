@@ -27,7 +27,8 @@ def test_deployed_sr2l_executes_the_planner_exactly_where_d_f_is_below_minus_bet
     obs = np.stack([env.reset(seed=0, options={"evader": [50.0, 0.0], "pursuers": p})[0]
                     for env, p in zip(envs, setups)])
     for beta in (0.0, 10.0, 100.0):
-        model = FixedActor("MlpPolicy", venv(), scaffold=Scaffold(beta=beta), policy_kwargs={"net_arch": [8]})
+        model = FixedActor("MlpPolicy", venv(), scaffold=Scaffold(lookahead=1, beta=beta),  # the paper's comparator
+                           policy_kwargs={"net_arch": [8]})
         actions, planner_acted = DeployedSR2L(model).act(obs, envs)
         expected = []
         for env in envs:

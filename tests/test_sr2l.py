@@ -47,7 +47,7 @@ def one_step(fixed_actor, scaffold: Scaffold, actor_action, evader=(50.0, 0.0)):
 
 def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_stored(fixed_actor):
     # actor: flee west (r_r = -3 T_F1); planner: straight east to the wall (r_p = 0) -> D_f << -beta
-    action, reward, model = one_step(fixed_actor, Scaffold(beta=10, store_action="executed"), [-1.0, 0.0])
+    action, reward, model = one_step(fixed_actor, Scaffold(lookahead=1, beta=10, store_action="executed"), [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)  # the executed planner action
     r_r, r_p = -3 * T_F1, 0.0
     assert reward == pytest.approx(r_r - abs(r_p - r_r), abs=1e-6)
@@ -56,20 +56,20 @@ def test_a_worse_actor_is_replaced_by_the_planner_and_the_penalised_reward_store
 
 
 def test_store_the_actors_action_ablation(fixed_actor):
-    action, reward, _ = one_step(fixed_actor, Scaffold(beta=10, store_action="actor"), [-1.0, 0.0])
+    action, reward, _ = one_step(fixed_actor, Scaffold(lookahead=1, beta=10, store_action="actor"), [-1.0, 0.0])
     np.testing.assert_allclose(action, [-1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(-6 * T_F1, abs=1e-6)
 
 
 def test_actual_reward_of_the_planner_ablation(fixed_actor):
-    scaffold = Scaffold(beta=10, store_action="executed", planner_reward="actual")
+    scaffold = Scaffold(lookahead=1, beta=10, store_action="executed", planner_reward="actual")
     action, reward, _ = one_step(fixed_actor, scaffold, [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of the planner's (best) move
 
 
 def test_an_actor_as_good_as_the_planner_keeps_its_action_and_its_estimated_reward(fixed_actor):
-    action, reward, model = one_step(fixed_actor, Scaffold(beta=0), [1.0, 0.0])  # D_f = 0 >= -beta
+    action, reward, model = one_step(fixed_actor, Scaffold(lookahead=1, beta=0), [1.0, 0.0])  # D_f = 0 >= -beta
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)
     assert model.pop_scaffold_stats()["takeover_rate"] == 0.0
@@ -95,7 +95,7 @@ def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta,
     venv = empty_venv()
     venv.set_options(options)
     venv.seed(0)
-    model = fixed_actor(a_r)("MlpPolicy", venv, scaffold=Scaffold(beta=beta, store_action="executed"),
+    model = fixed_actor(a_r)("MlpPolicy", venv, scaffold=Scaffold(lookahead=1, beta=beta, store_action="executed"),
                        learning_starts=0, batch_size=1,
                        buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=1)
@@ -109,19 +109,19 @@ def test_an_actor_slightly_worse_than_the_planner_is_kept_only_within_beta(beta,
 
 
 def test_the_scaffold_fades_out(fixed_actor):
-    _, _, model = one_step(fixed_actor, Scaffold(fade_steps=5, fade="hard"), [-1.0, 0.0])
+    _, _, model = one_step(fixed_actor, Scaffold(lookahead=1, fade_steps=5, fade="hard"), [-1.0, 0.0])
     model.num_timesteps = 4
     assert model.scaffold_active()
     model.num_timesteps = 5
     assert not model.scaffold_active()
-    model.scaffold = Scaffold(fade_steps=1000, fade="linear")
+    model.scaffold = Scaffold(lookahead=1, fade_steps=1000, fade="linear")
     model.num_timesteps = 750
     share = np.mean([model.scaffold_active() for _ in range(4000)])
     assert share == pytest.approx(0.25, abs=0.03)
 
 
 def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored(fixed_actor):
-    scaffold = Scaffold(fade_steps=1, fade="hard", store_action="executed")
+    scaffold = Scaffold(lookahead=1, fade_steps=1, fade="hard", store_action="executed")
     venv = empty_venv()
     venv.set_options({"evader": [50.0, 0.0]})
     venv.seed(0)
@@ -137,7 +137,7 @@ def test_after_the_fade_the_actor_acts_and_the_env_reward_is_stored(fixed_actor)
 
 
 def test_the_critic_comparator_uses_q_values(fixed_actor):
-    _, _, model = one_step(fixed_actor, Scaffold(comparator="critic", beta=0), [-1.0, 0.0])
+    _, _, model = one_step(fixed_actor, Scaffold(lookahead=1, comparator="critic", beta=0), [-1.0, 0.0])
     model.env.set_options({"evader": [50.0, 0.0]})  # options hold for one reset only
     model._last_obs = model.env.reset()
     actor = np.array([[-1.0, 0.0]], dtype=np.float32)
@@ -164,7 +164,7 @@ def test_sr2l_needs_a_dummy_vec_env():
 
 
 def test_store_both_adds_the_planners_action_with_its_estimate(fixed_actor):
-    _, _, model = one_step(fixed_actor, Scaffold(beta=10, store_action="both"), [-1.0, 0.0])
+    _, _, model = one_step(fixed_actor, Scaffold(lookahead=1, beta=10, store_action="both"), [-1.0, 0.0])
     buf = model.replay_buffer
     assert buf.pos == 2  # two transitions from one env step
     np.testing.assert_allclose(buf.actions[0, 0], [1.0, 0.0], atol=1e-6)  # the planner's, with r_p = 0
@@ -189,17 +189,17 @@ def test_a_bad_scaffold_is_refused_by_name(field, value, message):
 
 
 def test_a_saved_model_keeps_its_scaffold_and_planner(tmp_path):
-    model = SR2L("MlpPolicy", empty_venv(), scaffold=Scaffold(beta=33.0, comparator="critic"),
+    model = SR2L("MlpPolicy", empty_venv(), scaffold=Scaffold(lookahead=1, beta=33.0, comparator="critic"),
                  planner=PotentialField(k_p=2.0, k_b=3.0), policy_kwargs={"net_arch": [8]})
     model.save(tmp_path / "m.zip")
     loaded = SR2L.load(tmp_path / "m.zip")
-    assert loaded.scaffold == Scaffold(beta=33.0, comparator="critic")
+    assert loaded.scaffold == Scaffold(lookahead=1, beta=33.0, comparator="critic")
     assert loaded.planner == PotentialField(k_p=2.0, k_b=3.0)
 
 
 def test_reward_env_stores_the_executed_action_with_the_env_reward(fixed_actor):
     # the planner takes over (actor flees west, planner heads east): stored is its action with the env's reward
-    action, reward, model = one_step(fixed_actor, Scaffold(beta=10, store_action="executed", reward="env"),
+    action, reward, model = one_step(fixed_actor, Scaffold(lookahead=1, beta=10, store_action="executed", reward="env"),
                                      [-1.0, 0.0])
     np.testing.assert_allclose(action, [1.0, 0.0], atol=1e-6)
     assert reward == pytest.approx(0.0, abs=1e-6)  # the env's reward of heading straight at the wall
@@ -220,7 +220,7 @@ def test_where_the_actor_acts_reward_env_stores_the_envs_reward_not_the_estimate
     venv = empty_venv()
     venv.set_options(options)
     venv.seed(0)
-    scaffold = Scaffold(store_action="executed", reward=reward)
+    scaffold = Scaffold(lookahead=1, store_action="executed", reward=reward)
     model = fixed_actor(a)("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1, buffer_size=10,
                            gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
     model.learn(total_timesteps=1)
@@ -231,4 +231,4 @@ def test_where_the_actor_acts_reward_env_stores_the_envs_reward_not_the_estimate
 
 def test_reward_env_needs_the_executed_action():
     with pytest.raises(ParameterError, match="reward='env'.*needs store_action=executed"):
-        Scaffold(reward="env").check()
+        Scaffold(lookahead=1, reward="env").check()

@@ -68,8 +68,9 @@ class Scaffold:
     # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off
     imitate: float = 0.0
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
-    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward
-    lookahead: int = 1
+    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper).
+    # 2 by default: the paper's reward claim on every training seed (README, Deviations)
+    lookahead: int = 2
     lookahead_capture_cost: float = 10.0  # what a capture predicted within the lookahead costs (a step's regret < 1)
 
     def check(self) -> "Scaffold":
@@ -95,7 +96,8 @@ class Scaffold:
         checks.integer("lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
         checks.number("lookahead_capture_cost", self.lookahead_capture_cost, low=0.0, high=MAX_CAPTURE_COST)
         checks.require(self.lookahead == 1 or self.comparator == "estimator", "lookahead", self.lookahead,
-                       "a lookahead scores actions with the reward estimator: it needs comparator=estimator")
+                       "a lookahead scores actions with the reward estimator: it needs comparator=estimator "
+                       "(the critic compares one step: set lookahead=1)")
         return self
 
 

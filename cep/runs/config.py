@@ -346,16 +346,16 @@ class AgentConfig:
             checks.choice("agent.name", self.name, AGENTS)
         with config_keys("agent.sac."):
             self.sac.check(n_rays, buffers=2 if self.name == "sr2l" and self.scaffold.counterfactuals else 1)
-        with config_keys("agent.scaffold."):
-            self.scaffold.check()
-        with config_keys():  # extra transitions from one state would break SB3's n-step sequences
-            checks.require(self.sac.n_steps == 1 or self.scaffold.store_action != "both", "agent.sac.n_steps",
-                           self.sac.n_steps, "must be 1 with agent.scaffold.store_action=both")
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
                     checks.require(value == getattr(Scaffold(), key), f"agent.scaffold.{key}", value,
                                    f"SR2L's scaffold; agent={self.name} has none")
+        with config_keys("agent.scaffold."):
+            self.scaffold.check()
+        with config_keys():  # extra transitions from one state would break SB3's n-step sequences
+            checks.require(self.sac.n_steps == 1 or self.scaffold.store_action != "both", "agent.sac.n_steps",
+                           self.sac.n_steps, "must be 1 with agent.scaffold.store_action=both")
         self.planner.build()
 
 

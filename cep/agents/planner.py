@@ -27,7 +27,9 @@ class PotentialField:
     """
 
     k_p: float = 1.0
-    k_b: float = 1.0
+    # the paper gives no gains; only k_b / k_p matters. 10: PFM's best mean escape over Table 1 on a tuning seed
+    # bank, with no time-outs (k_b = 1 left PFM in the field's local minima between slow pursuers; README)
+    k_b: float = 10.0
 
     def __post_init__(self):
         checks.number("k_p", self.k_p, low=0.0)

@@ -327,7 +327,7 @@ class PlannerConfig:
     """The potential field (Eq. F_net) gains; the planner checks them."""
 
     k_p: float = 1.0  # repulsion from each sensed pursuer, >= 0
-    k_b: float = 1.0  # attraction to the nearest boundary point, >= 0
+    k_b: float = 10.0  # attraction to the nearest boundary point, >= 0 (why 10: cep.agents.planner.PotentialField)
 
     def build(self) -> PotentialField:
         with config_keys("agent.planner."):

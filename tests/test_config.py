@@ -54,9 +54,9 @@ def test_experiments_override_the_agent_group_rather_than_its_name():
 
 
 def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
-    assert compose("experiment=ablation_beta0").agent.scaffold.beta == 0.0
-    with pytest.raises(ConfigError, match="agent.scaffold.beta=0.0: SR2L's scaffold; agent=iac has none"):
-        compose("agent=iac", "experiment=ablation_beta0")  # the command line's agent wins over the experiment's
+    assert compose("experiment=ablation_beta10").agent.scaffold.beta == 10.0
+    with pytest.raises(ConfigError, match="agent.scaffold.beta=10.0: SR2L's scaffold; agent=iac has none"):
+        compose("agent=iac", "experiment=ablation_beta10")  # the command line's agent wins over the experiment's
     with pytest.raises(ConfigError, match="agent.scaffold.comparator='critic'"):
         compose("agent=pfm", "agent.scaffold.comparator=critic")
 

@@ -106,13 +106,13 @@ def test_deploy_changes_only_the_test_time_scaffold_and_is_recorded(tmp_path, co
     from cep.agents.sr2l import SR2L
     from cep.runs.episodes import read_episodes, run_episodes, seed_bank
 
-    cfg = compose(f"model={smoke_run}", "eval.episodes=6", "pursuers=40", "deploy.lookahead=3", "deploy.beta=0",
+    cfg = compose(f"model={smoke_run}", "eval.episodes=6", "pursuers=40", "deploy.lookahead=3", "deploy.beta=10",
                   entry="evaluate")
     result = evaluate(cfg, tmp_path / "redeployed")
-    assert result["deploy"] == {"beta": 0.0, "lookahead": 3}
+    assert result["deploy"] == {"beta": 10.0, "lookahead": 3}
     model = SR2L.load(smoke_run / "model.zip", device="cpu")
-    assert (model.scaffold.beta, model.scaffold.lookahead) == (10.0, 2)  # the run itself is untouched
-    model.scaffold = replace(model.scaffold, beta=0.0, lookahead=3)
+    assert (model.scaffold.beta, model.scaffold.lookahead) == (0.0, 2)  # the run itself is untouched
+    model.scaffold = replace(model.scaffold, beta=10.0, lookahead=3)
     by_hand = run_episodes(result["env"], DeployedSR2L(model), seed_bank(cfg.eval.seed, 6))
     assert [(e.steps, e.total_reward, e.planner_steps) for e in read_episodes(
         tmp_path / "redeployed" / "episodes.csv")] == [(e.steps, e.total_reward, e.planner_steps) for e in by_hand]

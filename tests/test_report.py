@@ -130,3 +130,6 @@ def test_the_papers_precision():
     assert meets_paper(row)  # rounds to 100
     assert not meets_paper({**row, "escape_pct": 99.4})
     assert meets_paper({"paper_sr2l_escape_pct": 85.0, "escape_pct": 83.0, "escape_pct_ci95": [80.6, 85.2]})  # in CI
+    half = {"paper_sr2l_escape_pct": 97.0, "escape_pct": 96.5, "escape_pct_ci95": [95.2, 96.9]}
+    assert meets_paper(half)  # a half rounds up, not to the even 96
+    assert not meets_paper({**half, "escape_pct": 96.4})

@@ -44,7 +44,8 @@ MAX_CAPTURE_COST = 1e6
 class Scaffold:
     """SR2L's scaffold (Algorithm 1) and its ablations (SPEC 3); :meth:`check` validates it."""
 
-    beta: float = 10.0  # percent; the planner acts when D_f < -beta (0: whenever it predicts better)
+    # percent; the planner acts when D_f < -beta. 0 (default): whenever it predicts better; the paper gives no value
+    beta: float = 0.0
     epsilon: float = 1e-6  # the eps of Eq. (diff)
     # actor: the buffer keeps the actor's own action with the (penalised) reward, which is a statement about
     # that action; executed: Algorithm 1 read literally (SPEC 3). Default deviates: executed + penalised

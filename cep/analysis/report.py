@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -83,7 +84,8 @@ def meets_paper(row: dict) -> bool:
     """Ours at or above the paper's escape rate at the paper's precision: rounded to a whole percent, or the
     paper's value inside our 95% interval."""
     lo, hi = row["escape_pct_ci95"]
-    return round(row["escape_pct"]) >= row["paper_sr2l_escape_pct"] or lo <= row["paper_sr2l_escape_pct"] <= hi
+    whole = math.floor(row["escape_pct"] + 0.5 + 1e-9)  # half up, as a reader rounds (round() takes 96.5 to 96)
+    return whole >= row["paper_sr2l_escape_pct"] or lo <= row["paper_sr2l_escape_pct"] <= hi
 
 
 def shortfalls(rows: list[dict], agent: str = "sr2l", versus: str = "pfm") -> list[str]:

@@ -1,5 +1,8 @@
-"""Probe: a trained SR2L run deployed with agent.scaffold.lookahead = H (deployment only). RUN H [BETA] [CELL...|all]"""
-import json, sys, time
+"""Probe: a trained SR2L run deployed with agent.scaffold.lookahead = H (deployment only). RUN H [BETA] [CELL...|all]
+
+Counts against the PFM sweep in $PFM (default: the committed outputs/reproduce/table1/pfm).
+"""
+import json, os, sys, time
 from dataclasses import replace
 import torch
 from cep.agents.policies import DeployedSR2L
@@ -26,5 +29,5 @@ for v, r, m in cells:
           f"timeout {100 * s['timeout_rate']:.1f} time {s['mean_escape_steps']:.1f} reward/step {s['mean_reward_per_step']:.4f} "
           f"takeover {100 * s['mean_takeover_rate']:.1f} ({time.time() - t0:.0f} s)", flush=True)
 if len(out) == 25:
-    rows = table1_rows({"sr2l": out, "pfm": collect_cells("outputs/reproduce/table1/pfm")})
+    rows = table1_rows({"sr2l": out, "pfm": collect_cells(os.environ.get("PFM", "outputs/reproduce/table1/pfm"))})
     print("COUNTS", json.dumps(table1_counts(rows, "sr2l")))

@@ -174,6 +174,16 @@ def test_a_saved_run_config_loads_back_equal(tmp_path, compose):
         load_run_config(tmp_path / "nowhere")
 
 
+def test_an_older_run_without_a_scaffold_loads_whatever_scaffold_defaults_it_recorded(tmp_path, compose):
+    """An IAC run saved when the scaffold's defaults were others (beta 10 then) still loads: its scaffold did nothing."""
+    cfg = compose("agent=iac", "pursuers=12")
+    save_run_config(cfg, tmp_path / "config.yaml")
+    saved = OmegaConf.load(tmp_path / "config.yaml")
+    saved.agent.scaffold.beta = 10.0
+    OmegaConf.save(saved, tmp_path / "config.yaml")
+    assert load_run_config(tmp_path) == cfg
+
+
 @pytest.mark.parametrize("launcher, target", [("slurm", "SlurmLauncher"), ("local_cluster", "LocalLauncher"),
                                               ("joblib", "JoblibLauncher")])
 def test_the_launcher_configs_compose(launcher, target, compose_raw):

@@ -693,6 +693,10 @@ def load_run_config(run_dir: str | Path) -> TrainRun:
         raw = OmegaConf.load(path)
     except Exception as err:  # yaml's errors are of several types
         raise ConfigError("run folder", str(run_dir), f"its config.yaml cannot be read: {err}") from None
+    agent = raw.get("agent") if OmegaConf.is_dict(raw) else None
+    if OmegaConf.is_dict(agent) and agent.get("name") != "sr2l" and "scaffold" in agent:
+        # the scaffold took no part in this run: its values are the defaults of the version that wrote the file
+        del agent["scaffold"]
     return to_config(raw, TrainRun)
 
 

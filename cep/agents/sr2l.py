@@ -70,7 +70,7 @@ class Scaffold:
     imitate: float = 0.0
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
     # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper).
-    # 2 by default: the paper's reward claim on every training seed (README, Deviations)
+    # 2 by default: every Table 1 cell at or above the paper on 3 of 3 seeds vs 23-24 cells with one (README)
     lookahead: int = 2
     lookahead_capture_cost: float = 10.0  # what a capture predicted within the lookahead costs (a step's regret < 1)
 

@@ -29,17 +29,24 @@ agent:
     net_arch:
     - 64
     - 64
+    n_steps: 1
   scaffold:
-    beta: 10.0
+    beta: 0.0
     epsilon: 1.0e-06
     store_action: actor
     planner_reward: penalised
     comparator: estimator
     fade_steps: null
     fade: hard
+    reward: estimate
+    counterfactuals: 0
+    counterfactual_noise: 0.3
+    imitate: 0.0
+    lookahead: 2
+    lookahead_capture_cost: 10.0
   planner:
     k_p: 1.0
-    k_b: 1.0
+    k_b: 10.0
 env:
   evader_max_speed: 15.0
   pursuer_min_speed_fraction: 0.5
@@ -77,7 +84,9 @@ train:
   episodes: 100
   checkpoint_every: 25
   n_envs: 1
-  progress_bar: true
+  progress_bar: false
   eval_every: 0
   eval_episodes: 50
+  capture_penalty: '0'
+  cells: default
 resume: null

@@ -27,7 +27,9 @@ template: |
   env.n_rays=72 env.t_max=300 env.dt=0.1  LIDAR rays in [1, 3600], steps per episode, seconds per step
   agent.sac.buffer_size=100000       replay buffer (must fit in half the machine's memory); batch_size <= it
   agent.sac.net_arch=[64,64]         hidden widths in [1, 4096], at most 8 layers
-  agent.scaffold.beta=10             SR2L: the planner acts when D_f < -beta, beta in [0, 100]
+  agent.scaffold.beta=0              SR2L: the planner acts when D_f < -beta, beta in [0, 100]
+  agent.scaffold.lookahead=2         SR2L: the comparator's horizon in steps, in [1, 100] (1: the paper's)
+  agent.planner.k_b=10               the planner's pull to the boundary (k_p=1: its push from each pursuer), >= 0
   resume=<run folder>                continue a run from its newest complete checkpoint (only train.episodes may change)
 
   == Examples ==

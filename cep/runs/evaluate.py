@@ -124,12 +124,17 @@ def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
     scaffold (:func:`redeploy`); agent=pfm: the planner.
     """
     cfg, zip_path = resolve_model(cfg)
+    return build_policy(cfg, zip_path), cfg, None if zip_path is None else str(zip_path)
+
+
+def build_policy(cfg: EvaluateRun, zip_path: Path | None) -> Policy:
+    """The planner (no model) or the model's ``eval.policy``, with ``deploy.*`` in its scaffold; ``cfg`` resolved."""
     if zip_path is None:
         policy = PlannerPolicy(cfg.agent.planner.build())
     else:
         policy = load_policy(zip_path, cfg.eval.policy, cfg.device)
     redeploy(policy, cfg.deploy)
-    return policy, cfg, None if zip_path is None else str(zip_path)
+    return policy
 
 
 def redeploy(policy: Policy, deploy: DeployConfig) -> None:
@@ -148,9 +153,9 @@ def redeploy(policy: Policy, deploy: DeployConfig) -> None:
 def _prepare(cfg: EvaluateRun, overrides: list[str], multirun: bool):
     """The command line's start-up check (before Hydra starts): the model and the run's env."""
     keys = [item.partition("=")[0].lstrip("+~") for item in overrides]
-    resolved = resolve_model(cfg, keys)[0]
+    resolved, zip_path = resolve_model(cfg, keys)
     if cfg.deploy.overrides():  # load the model once here, so a deploy.* it cannot take fails before any job
-        policy_for(cfg)
+        build_policy(resolved, zip_path)
     return resolved, []
 
 

@@ -116,6 +116,7 @@ def test_wrong_action_shape_and_step_order():
     (dict(n_rays=0), r"n_rays=0: must be an integer in \[1, 3600\]"),
     (dict(t_max=0), "t_max=0"),
     (dict(ray_frame="body"), "ray_frame='body': must be one of world, heading"),
+    (dict(observation="sum"), "observation='sum': must be one of state, channels"),
     (dict(reward_sign=2), "reward_sign=2"),
     (dict(lidar_weight=0.0, boundary_weight=0.0), r"lidar_weight \+ boundary_weight=0.0: must be > 0"),
     (dict(lidar_weight=-1.0), "lidar_weight=-1.0: must be a finite number >= 0"),
@@ -246,6 +247,26 @@ def test_heading_frame_rotates_the_rays(make_env):
     world.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs_w, *_ = world.step(np.array([0.0, 1.0], dtype=np.float32))
     np.testing.assert_allclose(obs, np.roll(obs_w, -1), atol=1e-6)
+
+
+def test_channels_observation_holds_the_two_sensors_and_the_time_factor_unsummed(make_env, still_pursuer):
+    # env.observation=channels (beyond the paper): (D_l, D_b, t_f); the dynamics are those of the paper's state
+    start = {"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0)]}
+    channels, state = make_env(n_rays=8, observation="channels"), make_env(n_rays=8)
+    obs_c, _ = channels.reset(seed=0, options=start)
+    obs_s, _ = state.reset(seed=0, options=start)
+    assert obs_c.shape == (17,) and obs_c[0] == pytest.approx(9.0 / 15.0)  # ray 0 (east): z = 10 - its 1 m radius
+    assert obs_c[16] == 0.5
+    for _ in range(3):
+        obs_c, *_ = channels.step(np.array([0.0, 1.0], dtype=np.float32))
+        obs_s, *_ = state.step(np.array([0.0, 1.0], dtype=np.float32))
+    inner = channels.unwrapped
+    assert channels.observation_space.contains(obs_c)
+    np.testing.assert_array_equal(obs_c[:8], inner.lidar_levels.astype(np.float32))
+    np.testing.assert_array_equal(obs_c[8:16], inner.boundary_levels.astype(np.float32))
+    assert obs_c[16] == np.float32((1 - 3 / 300) / 2)
+    np.testing.assert_array_equal(inner.evader_position, state.unwrapped.evader_position)
+    np.testing.assert_allclose(obs_s, obs_c[16] * (obs_c[:8] + obs_c[8:16]) / 2, atol=1e-6)
 
 
 SLIT = [(-100, -100), (100, -100), (100, 100), (0.25, 100), (0.25, 40), (-0.25, 40), (-0.25, 100), (-100, 100)]

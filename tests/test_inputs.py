@@ -9,6 +9,7 @@ written.
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import time
@@ -124,6 +125,16 @@ def test_the_refusals_say_the_allowed_range():
     assert "agent=pfm trains nothing" in str(_refusal("agent=pfm agent.sac.gamma=0.5"))
 
 
+def test_the_replay_buffer_bound_follows_the_observation_size():
+    # a transition holds obs and next obs: (2 * 72 + 5) * 4 bytes, or (2 * 145 + 5) * 4 with env.observation=channels
+    def bound(command):
+        return int(re.search(r"in \[1, (\d+)\]", str(_refusal(command))).group(1))
+
+    state, channels = bound("agent.sac.buffer_size=1000000000000"), bound(
+        "agent.sac.buffer_size=1000000000000 env.observation=channels")
+    assert abs(state * 149 - channels * 295) <= 295
+
+
 def test_the_env_itself_refuses_what_would_hang_or_fill_the_memory_before_building_anything():
     start = time.perf_counter()
     with pytest.raises(ParameterError, match=r"n_pursuers=1000000: must be an integer in \[0, 1000\]"):
@@ -206,6 +217,7 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("env.max_boundary_distance=-1", "env.max_boundary_distance"),
     ("env.capture_radius=0", "env.capture_radius"),
     ("env.ray_frame=sideways", "env.ray_frame"),
+    ("env.observation=summed", "env.observation"),
     ("env.reward_sign=0", "env.reward_sign"),
     ("env.start_size=0", "env.start_size"),
     ("sensing_ratio=1e308", "sensing_ratio"),

@@ -34,7 +34,7 @@ from cep.agents.sr2l import Scaffold
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
-from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS
+from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
@@ -202,6 +202,9 @@ class EnvConfig:
     start_center: List[float] = field(default_factory=lambda: [0.0, 0.0])  # centre of Omega
     start_size: float = 20.0  # side of Omega (m)
     ray_frame: str = "world"  # world | heading
+    # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b); channels (beyond the paper):
+    # D_l, D_b and t_f side by side (README, Deviations: a copy of the planner from the sum loses up to 12 points)
+    observation: str = "state"
     reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
     escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)
     capture_penalty: float = 0.0  # in [0, 1e6]
@@ -223,33 +226,40 @@ class EnvConfig:
         for name in ("evader_max_speed", "pursuer_sensing_radius", "dt"):
             checks.positive(f"env.{name}", getattr(self, name))
         checks.number("env.pursuer_radius", self.pursuer_radius, low=MIN_PURSUER_RADIUS)
+        checks.choice("env.observation", self.observation, OBSERVATIONS)
+
+    @property
+    def observation_size(self) -> int:
+        """The observation's length: N_s values of Eq. (state), or D_l, D_b (N_s each) and t_f."""
+        return self.n_rays if self.observation == "state" else 2 * self.n_rays + 1
 
 
-def transition_bytes(n_rays: int) -> int:
+def transition_bytes(obs_size: int) -> int:
     """Bytes of one replay-buffer transition: obs and next obs (float32 each), action (2), reward, done, timeout."""
-    return (2 * n_rays + 5) * 4
+    return (2 * obs_size + 5) * 4
 
 
-def net_bytes(n_rays: int, net_arch: Sequence[int]) -> int:
+def net_bytes(obs_size: int, net_arch: Sequence[int]) -> int:
     """Bytes of SAC's networks: actor, two critics and their two targets, with gradients and Adam's two moments."""
     def params(inputs: int, outputs: int) -> int:
         sizes = [inputs, *net_arch, outputs]
         return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:]))
 
-    actor, critic = params(n_rays, 4), params(n_rays + 2, 1)  # the actor: mean and log-std of 2 actions
+    actor, critic = params(obs_size, 4), params(obs_size + 2, 1)  # the actor: mean and log-std of 2 actions
     return 4 * (4 * actor + 2 * critic * 5)  # trained nets x4 (weights, grads, 2 moments); targets x1
 
 
-def batch_bytes(n_rays: int, batch_size: int, net_arch: Sequence[int]) -> int:
+def batch_bytes(obs_size: int, batch_size: int, net_arch: Sequence[int]) -> int:
     """Bytes of one gradient step's batch: the sampled transitions and ~12 layers' activations kept for backward."""
-    return batch_size * (transition_bytes(n_rays) + 12 * 4 * sum(net_arch))
+    return batch_size * (transition_bytes(obs_size) + 12 * 4 * sum(net_arch))
 
 
 @dataclass
 class SACConfig:
     """stable-baselines3 SAC hyperparameters (shared by IAC and SR2L), checked here so SB3's assertions never fire.
 
-    Memory: the replay buffer (buffer_size * (2 * n_rays + 5) * 4 bytes), a batch and the networks must fit in
+    Memory: the replay buffer (buffer_size * (2 * obs_size + 5) * 4 bytes; obs_size: env.n_rays, or 2 * env.n_rays + 1
+    with env.observation=channels), a batch and the networks must fit in
     half the machine's memory together; checked before anything is allocated.
     """
 
@@ -265,15 +275,16 @@ class SACConfig:
     net_arch: List[int] = field(default_factory=lambda: [64, 64])  # hidden widths in [1, 4096], at most 8 layers
     n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer), in [1, t_max]; 1: one-step
 
-    def check(self, n_rays: int = 72, buffers: int = 1) -> None:
-        """``buffers``: replay buffers of ``buffer_size`` each (2 with SR2L's counterfactual side buffer)."""
+    def check(self, obs_size: int = 72, buffers: int = 1) -> None:
+        """``obs_size``: the observation's length (:attr:`EnvConfig.observation_size`); ``buffers``: replay buffers
+        of ``buffer_size`` each (2 with SR2L's counterfactual side buffer)."""
         budget = int(MEMORY_FRACTION * machine_memory())
         checks.positive("learning_rate", self.learning_rate, high=1.0)
-        buffer_max = max(1, budget // (buffers * transition_bytes(n_rays)))
+        buffer_max = max(1, budget // (buffers * transition_bytes(obs_size)))
         checks.integer("buffer_size", self.buffer_size, low=1)
         checks.require(self.buffer_size <= buffer_max, "buffer_size", self.buffer_size,
                        f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
-                       f"{buffers} * buffer_size * (2 * env.n_rays + 5) * 4 bytes, which must fit in half this "
+                       f"{buffers} * buffer_size * (2 * the observation size + 5) * 4 bytes, which must fit in half this "
                        f"machine's memory "
                        f"({budget / 2**30:.1f} GiB)")
         checks.integer("batch_size", self.batch_size, low=1)
@@ -291,14 +302,14 @@ class SACConfig:
             isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch)
         checks.require(ok, "net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} "
                        "layers")
-        buffer = buffers * self.buffer_size * transition_bytes(n_rays)
-        used = buffer + batch_bytes(n_rays, self.batch_size, arch)
+        buffer = buffers * self.buffer_size * transition_bytes(obs_size)
+        used = buffer + batch_bytes(obs_size, self.batch_size, arch)
         half = f"half this machine's memory ({budget / 2**30:.1f} GiB)"
         checks.require(used <= budget, "batch_size", self.batch_size,
                        f"a gradient step's batch and activations (~{(used - buffer) / 2**30:.1f} GiB) and the "
                        f"replay buffer must fit in {half}")
-        checks.require(used + net_bytes(n_rays, arch) <= budget, "net_arch", arch,
-                       f"the networks (~{net_bytes(n_rays, arch) / 2**30:.1f} GiB with gradients and Adam's moments), "
+        checks.require(used + net_bytes(obs_size, arch) <= budget, "net_arch", arch,
+                       f"the networks (~{net_bytes(obs_size, arch) / 2**30:.1f} GiB with gradients and Adam's moments), "
                        f"the batch and the replay buffer must fit in {half}")
 
     def _check_ent_coef(self) -> None:
@@ -341,11 +352,11 @@ class AgentConfig:
     scaffold: Scaffold = field(default_factory=Scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
-    def check(self, n_rays: int = 72) -> None:
+    def check(self, obs_size: int = 72) -> None:
         with config_keys():
             checks.choice("agent.name", self.name, AGENTS)
         with config_keys("agent.sac."):
-            self.sac.check(n_rays, buffers=2 if self.name == "sr2l" and self.scaffold.counterfactuals else 1)
+            self.sac.check(obs_size, buffers=2 if self.name == "sr2l" and self.scaffold.counterfactuals else 1)
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
@@ -441,7 +452,7 @@ class Config:
             for section in self._sections():
                 section.check()
             self._check_derived()
-        self.agent.check(self.env.n_rays)
+        self.agent.check(self.env.observation_size)
         return self
 
     def _sections(self) -> list:

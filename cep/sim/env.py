@@ -14,12 +14,15 @@ from cep.sim import checks
 from cep.sim.arena import Arena
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
-from cep.sim.reward import observation, outcome, regret, reward_value
+from cep.sim.reward import observation, outcome, regret, reward_value, time_factor
 from cep.sim.sensors import cast_rays, candidate_rays
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
 
 RAY_FRAMES = ("world", "heading")
+#: ``state``: Eq. (state), the two sensors summed per ray (the paper); ``channels`` (beyond the paper): D_l, D_b
+#: and t_f side by side, so a pursuer's echo cannot be mistaken for a near wall
+OBSERVATIONS = ("state", "channels")
 #: limits where there is no natural one, so that nothing large is allocated or run by mistake: a step costs
 #: ~1 us of physics per pursuer per substep and ~4 us per LIDAR ray cast; 1000 pursuers fill rect200 every 6 m
 MAX_PURSUERS = 1000
@@ -53,7 +56,9 @@ class ConfinementEscapeEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state): ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``
+    ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state): ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``.
+    With ``observation="channels"`` (beyond the paper) ``Box(0, k_s, (2 n_rays + 1,), float32)``, the terms
+    unsummed: ``(D_l,1..N, D_b,1..N, t_f)`` (``t_f <= 1/2``; W_l and W_b do not enter).
 
     | term | meaning |
     | --- | --- |
@@ -101,7 +106,7 @@ class ConfinementEscapeEnv(gym.Env):
     ``dt=0.1``, ``t_max=300``, ``capture_radius=1``, ``pursuer_radius=1``, ``n_rays=72``
     (N_s), ``lidar_weight=1`` (W_l), ``boundary_weight=1`` (W_b), ``k_s=1``,
     ``max_boundary_distance=None`` (R_b; from the polygon), ``start_center=(0, 0)``,
-    ``start_size=20``, ``ray_frame="world"``, ``reward_sign=-1``, ``escape_bonus=0``,
+    ``start_size=20``, ``ray_frame="world"``, ``observation="state"``, ``reward_sign=-1``, ``escape_bonus=0``,
     ``capture_penalty=0``, ``render_mode=None`` (or ``"rgb_array"``).
     """
 
@@ -114,8 +119,9 @@ class ConfinementEscapeEnv(gym.Env):
                  capture_radius: float = 1.0, pursuer_radius: float = 1.0, n_rays: int = 72,
                  lidar_weight: float = 1.0, boundary_weight: float = 1.0, k_s: float = 1.0,
                  max_boundary_distance: float | None = None, start_center: Sequence[float] = (0.0, 0.0),
-                 start_size: float = 20.0, ray_frame: str = "world", reward_sign: float = -1.0,
-                 escape_bonus: float = 0.0, capture_penalty: float = 0.0, render_mode: str | None = None):
+                 start_size: float = 20.0, ray_frame: str = "world", observation: str = "state",
+                 reward_sign: float = -1.0, escape_bonus: float = 0.0, capture_penalty: float = 0.0,
+                 render_mode: str | None = None):
         checks.integer("n_pursuers", n_pursuers, low=0, high=MAX_PURSUERS)
         checks.integer("n_rays", n_rays, low=1, high=MAX_RAYS)
         checks.integer("t_max", t_max, low=1)
@@ -135,6 +141,7 @@ class ConfinementEscapeEnv(gym.Env):
             pursuer_sensing_radius_min = pursuer_sensing_radius
         checks.number("pursuer_sensing_radius_min", pursuer_sensing_radius_min, low=0.0, high=pursuer_sensing_radius)
         checks.choice("ray_frame", ray_frame, RAY_FRAMES)
+        checks.choice("observation", observation, OBSERVATIONS)
         checks.choice("reward_sign", reward_sign, (-1, 1))
         checks.choice("render_mode", render_mode, (None, *self.metadata["render_modes"]))
         if max_boundary_distance is not None:
@@ -153,7 +160,7 @@ class ConfinementEscapeEnv(gym.Env):
         self.evader_sensing_radius = float(evader_sensing_radius)
         self.dt, self.t_max = float(dt), int(t_max)
         self.capture_radius, self.pursuer_radius = float(capture_radius), float(pursuer_radius)
-        self.n_rays, self.ray_frame = int(n_rays), ray_frame
+        self.n_rays, self.ray_frame, self.observation = int(n_rays), ray_frame, observation
         self.lidar_weight, self.boundary_weight, self.k_s = float(lidar_weight), float(boundary_weight), float(k_s)
         self.reward_params = RewardParams(self.evader_max_speed, self.evader_sensing_radius, self.dt, self.t_max,
                                           float(reward_sign), float(escape_bonus), float(capture_penalty),
@@ -161,7 +168,11 @@ class ConfinementEscapeEnv(gym.Env):
         self.render_mode = render_mode
 
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
+        if observation == "state":
+            self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
+        else:
+            high = np.append(np.full(2 * self.n_rays, self.k_s), 0.5).astype(np.float32)
+            self.observation_space = spaces.Box(0.0, high, dtype=np.float32)
         self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
         self.world = World(self.arena.edges, self.n_pursuers, self.pursuer_radius, self.dt)
         self._done = True  # until the first reset
@@ -268,6 +279,9 @@ class ConfinementEscapeEnv(gym.Env):
         observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius, self.max_boundary_distance,
                     self.k_s, float(self.t), float(self.t_max), self.lidar_weight, self.boundary_weight, obs,
                     self._d_l, self._d_b)
+        if self.observation == "channels":
+            return np.concatenate((self._d_l, self._d_b, [time_factor(float(self.t), float(self.t_max))])).astype(
+                np.float32)
         return obs
 
     # -- read-only views of the current step, for rendering, figures and tests -------------------

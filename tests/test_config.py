@@ -61,6 +61,16 @@ def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
         compose("agent=pfm", "agent.scaffold.comparator=critic")
 
 
+def test_the_distilled_experiment_sets_its_four_values_and_nothing_else(compose):
+    cfg, default = compose("experiment=distilled"), compose("agent=sr2l")
+    assert (cfg.env.observation, cfg.agent.scaffold.imitate, cfg.agent.sac.net_arch, cfg.train.episodes) == (
+        "channels", 1.0, [256, 256], 300)
+    assert cfg.env.observation_size == 2 * 72 + 1 and default.env.observation_size == 72
+    cfg.env.observation, cfg.agent.scaffold.imitate, cfg.agent.sac.net_arch, cfg.train.episodes = (
+        "state", 0.0, [64, 64], default.train.episodes)
+    assert cfg == default
+
+
 def test_the_table1_sweep_is_the_papers_grid(compose_raw):
     from cep.analysis.report import paper_table1
 

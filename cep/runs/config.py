@@ -203,7 +203,7 @@ class EnvConfig:
     start_size: float = 20.0  # side of Omega (m)
     ray_frame: str = "world"  # world | heading
     # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b); channels (beyond the paper):
-    # D_l, D_b and t_f side by side (README, Deviations: a copy of the planner from the sum loses up to 12 points)
+    # D_l, D_b and t_f side by side (README, Deviations: a copy of the planner from the sum loses 12-16 points)
     observation: str = "state"
     reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
     escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)

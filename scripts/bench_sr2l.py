@@ -5,8 +5,8 @@
 1. Side by side in one loop, on the same states: the env step (the DummyVecEnv + Monitor step that
    SAC's collection makes) and SR2L's scaffold (``SR2L.choose``: the planner's action and the two
    one-step reward estimates of Algorithm 1). Issue 3's target: the scaffold adds <= 15% to an env step.
-2. Training env-steps per second of IAC and SR2L with the default SAC settings (one gradient step
-   per env step, 64x64 nets, 1 torch thread), run one after the other.
+2. Training env-steps per second of IAC and SR2L with the default settings (one gradient step per env
+   step, [256, 256] nets, the channels, SR2L's imitation step, 1 torch thread), run one after the other.
 """
 
 from __future__ import annotations

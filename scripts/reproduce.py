@@ -5,7 +5,7 @@
     python scripts/reproduce.py --seeds 0 1 2            # the headline: every trained policy over 3 training seeds
     python scripts/reproduce.py --episodes 200           # fewer evaluation episodes per cell (quick look)
     python scripts/reproduce.py --no-iac                 # without IAC's column
-    python scripts/reproduce.py --sr2l-overrides agent.scaffold.imitate=1 -- train.episodes=300   # a variant
+    python scripts/reproduce.py --sr2l-overrides agent.scaffold.beta=10 -- train.episodes=300    # a variant
 
 Steps (each skipped when its results exist, so an interrupted reproduction continues):
 1. train SR2L and IAC on the default environment (``cep.train``, two runs at a time) into

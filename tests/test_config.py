@@ -1,6 +1,8 @@
 import subprocess
 import sys
 
+from dataclasses import replace
+
 import pytest
 import yaml
 from hydra.errors import ConfigCompositionException
@@ -61,14 +63,30 @@ def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
         compose("agent=pfm", "agent.scaffold.comparator=critic")
 
 
-def test_the_distilled_experiment_sets_its_four_values_and_nothing_else(compose):
-    cfg, default = compose("experiment=distilled"), compose("agent=sr2l")
-    assert (cfg.env.observation, cfg.agent.scaffold.imitate, cfg.agent.sac.net_arch, cfg.train.episodes) == (
-        "channels", 1.0, [256, 256], 300)
-    assert cfg.env.observation_size == 2 * 72 + 1 and default.env.observation_size == 72
-    cfg.env.observation, cfg.agent.scaffold.imitate, cfg.agent.sac.net_arch, cfg.train.episodes = (
-        "state", 0.0, [64, 64], default.train.episodes)
-    assert cfg == default
+def test_the_default_sr2l_is_distilled_and_the_paper_experiment_restores_algorithm_1(compose):
+    default, paper, distilled = compose("agent=sr2l"), compose("experiment=paper"), compose("experiment=distilled")
+    assert (default.env.observation, default.agent.scaffold.imitate, default.agent.sac.net_arch,
+            default.agent.scaffold.lookahead, default.train.episodes) == ("channels", 1.0, [256, 256], 2, 100)
+    assert default.env.observation_size == 2 * 72 + 1 and paper.env.observation_size == 72
+    assert (paper.env.observation, paper.agent.scaffold.imitate, paper.agent.sac.net_arch,
+            paper.agent.scaffold.lookahead) == ("state", 0.0, [64, 64], 1)
+    paper.env.observation, paper.agent.scaffold.imitate, paper.agent.sac.net_arch, paper.agent.scaffold.lookahead = (
+        "channels", 1.0, [256, 256], 2)
+    assert paper == default  # the four values and nothing else
+    assert distilled.train.episodes == 300
+    distilled.train.episodes = 100
+    assert distilled == default
+    across = compose("experiment=distilled_table1")
+    assert across.train.cells == "table1" and across.train.episodes == 300
+    across.train.cells, across.train.episodes = "default", 100
+    assert across == default
+
+
+def test_iac_shares_the_observation_and_nets_and_has_no_imitation(compose):
+    iac = compose("agent=iac")
+    assert (iac.env.observation, iac.agent.sac.net_arch) == ("channels", [256, 256])
+    with pytest.raises(ConfigError, match="agent.scaffold.imitate=0.0: SR2L's scaffold; agent=iac has none"):
+        compose("agent=iac", "agent.scaffold.imitate=0")
 
 
 def test_the_table1_sweep_is_the_papers_grid(compose_raw):
@@ -89,7 +107,9 @@ def test_defaults_are_the_papers_environment(compose):
     assert (kw["evader_max_speed"], kw["pursuer_min_speed"], kw["pursuer_max_speed"]) == (15.0, 5.0, 10.0)
     assert (kw["evader_sensing_radius"], kw["pursuer_sensing_radius"]) == (15.0, 10.0)
     assert (kw["dt"], kw["t_max"], kw["n_rays"], kw["capture_radius"]) == (0.1, 300, 72, 1.0)
-    assert cfg.eval.policy == "deployed" and cfg.agent.scaffold == Scaffold()
+    # the scaffold is Algorithm 1's but distilled (imitate = 1); the observation channels: both deviations
+    assert cfg.eval.policy == "deployed" and cfg.agent.scaffold == replace(Scaffold(), imitate=1.0)
+    assert kw["observation"] == "channels"
 
 
 def test_each_entry_point_has_only_its_own_keys(compose_raw):
@@ -192,6 +212,21 @@ def test_an_older_run_without_a_scaffold_loads_whatever_scaffold_defaults_it_rec
     saved.agent.scaffold.beta = 10.0
     OmegaConf.save(saved, tmp_path / "config.yaml")
     assert load_run_config(tmp_path) == cfg
+
+
+def test_a_run_saved_before_a_key_existed_loads_with_the_value_it_used(tmp_path, compose):
+    """A config.yaml without env.observation, agent.scaffold.imitate or .lookahead was written when the run saw the
+    paper's state, did not imitate and compared one step; today's defaults (channels, 1, 2) must not replace them."""
+    cfg = compose("pursuers=12")
+    save_run_config(cfg, tmp_path / "config.yaml")
+    saved = OmegaConf.load(tmp_path / "config.yaml")
+    del saved.env["observation"], saved.agent.scaffold["imitate"], saved.agent.scaffold["lookahead"]
+    OmegaConf.save(saved, tmp_path / "config.yaml")
+    loaded = load_run_config(tmp_path)
+    assert (loaded.env.observation, loaded.agent.scaffold.imitate, loaded.agent.scaffold.lookahead) == (
+        "state", 0.0, 1)
+    loaded.env.observation, loaded.agent.scaffold.imitate, loaded.agent.scaffold.lookahead = "channels", 1.0, 2
+    assert loaded == cfg
 
 
 @pytest.mark.parametrize("launcher, target", [("slurm", "SlurmLauncher"), ("local_cluster", "LocalLauncher"),

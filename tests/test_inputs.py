@@ -130,9 +130,11 @@ def test_the_replay_buffer_bound_follows_the_observation_size():
     def bound(command):
         return int(re.search(r"in \[1, (\d+)\]", str(_refusal(command))).group(1))
 
-    state, channels = bound("agent.sac.buffer_size=1000000000000"), bound(
-        "agent.sac.buffer_size=1000000000000 env.observation=channels")
+    big = "agent.sac.buffer_size=1000000000000 agent.scaffold.imitate="
+    state, channels = bound(big + "0 env.observation=state"), bound(big + "0")
     assert abs(state * 149 - channels * 295) <= 295
+    # SR2L's memory of take-overs to imitate (the default) counts as half a buffer more
+    assert abs(bound(big + "1") * 1.5 - channels) <= 2
 
 
 def test_the_env_itself_refuses_what_would_hang_or_fill_the_memory_before_building_anything():

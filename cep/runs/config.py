@@ -202,9 +202,10 @@ class EnvConfig:
     start_center: List[float] = field(default_factory=lambda: [0.0, 0.0])  # centre of Omega
     start_size: float = 20.0  # side of Omega (m)
     ray_frame: str = "world"  # world | heading
-    # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b); channels (beyond the paper):
-    # D_l, D_b and t_f side by side (README, Deviations: a copy of the planner from the sum loses 12-16 points)
-    observation: str = "state"
+    # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b) (the env's own default);
+    # channels (the default here, beyond the paper): D_l, D_b and t_f side by side (README, Deviations: a copy of the
+    # planner from the sum loses 12-16 points)
+    observation: str = "channels"
     reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
     escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)
     capture_penalty: float = 0.0  # in [0, 1e6]
@@ -264,7 +265,7 @@ class SACConfig:
     """
 
     learning_rate: float = 3e-4  # in (0, 1]
-    buffer_size: int = 100_000  # transitions; ~25 MB at 72 rays (SB3's default 1e6 pickles to ~600 MB)
+    buffer_size: int = 100_000  # transitions, (2 * obs size + 5) * 4 bytes each: ~118 MB with 72 rays' channels
     batch_size: int = 256  # in [1, buffer_size]
     gamma: float = 0.001  # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret)
     tau: float = 0.005  # in (0, 1]
@@ -272,21 +273,23 @@ class SACConfig:
     train_freq: int = 1  # env steps between updates, in [1, 1e5]
     gradient_steps: int = 1  # per update, in [1, 1000] (SB3's -1, "as many as steps collected", is not offered)
     ent_coef: str = "auto"  # "auto", "auto_<x>" (learned, starting at x) or a number, x in (0, 1e6]
-    net_arch: List[int] = field(default_factory=lambda: [64, 64])  # hidden widths in [1, 4096], at most 8 layers
+    # hidden widths in [1, 4096], at most 8 layers; [256, 256] (the paper gives none): the distilled actor needs them
+    # (README, Deviations)
+    net_arch: List[int] = field(default_factory=lambda: [256, 256])
     n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer), in [1, t_max]; 1: one-step
 
-    def check(self, obs_size: int = 72, buffers: int = 1) -> None:
+    def check(self, obs_size: int = 72, buffers: float = 1) -> None:
         """``obs_size``: the observation's length (:attr:`EnvConfig.observation_size`); ``buffers``: replay buffers
-        of ``buffer_size`` each (2 with SR2L's counterfactual side buffer)."""
+        of ``buffer_size`` each (one more with SR2L's counterfactual side buffer, half one more with its memory of
+        take-overs to imitate: an observation and an action each)."""
         budget = int(MEMORY_FRACTION * machine_memory())
         checks.positive("learning_rate", self.learning_rate, high=1.0)
-        buffer_max = max(1, budget // (buffers * transition_bytes(obs_size)))
+        buffer_max = max(1, int(budget // (buffers * transition_bytes(obs_size))))
         checks.integer("buffer_size", self.buffer_size, low=1)
         checks.require(self.buffer_size <= buffer_max, "buffer_size", self.buffer_size,
                        f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
-                       f"{buffers} * buffer_size * (2 * the observation size + 5) * 4 bytes, which must fit in half this "
-                       f"machine's memory "
-                       f"({budget / 2**30:.1f} GiB)")
+                       f"{buffers:g} * buffer_size * (2 * the observation size + 5) * 4 bytes, which must fit in half "
+                       f"this machine's memory ({budget / 2**30:.1f} GiB)")
         checks.integer("batch_size", self.batch_size, low=1)
         checks.require(self.batch_size <= self.buffer_size, "batch_size", self.batch_size,
                        f"must be an integer in [1, agent.sac.buffer_size = {self.buffer_size}]")
@@ -302,7 +305,7 @@ class SACConfig:
             isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch)
         checks.require(ok, "net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} "
                        "layers")
-        buffer = buffers * self.buffer_size * transition_bytes(obs_size)
+        buffer = int(buffers * self.buffer_size * transition_bytes(obs_size))
         used = buffer + batch_bytes(obs_size, self.batch_size, arch)
         half = f"half this machine's memory ({budget / 2**30:.1f} GiB)"
         checks.require(used <= budget, "batch_size", self.batch_size,
@@ -345,22 +348,31 @@ class PlannerConfig:
             return PotentialField(self.k_p, self.k_b)
 
 
+def run_scaffold() -> Scaffold:
+    """A run's default scaffold: Algorithm 1's (:class:`cep.agents.sr2l.Scaffold`) with the planner distilled into
+    the actor (``imitate = 1``; README, Deviations: ~10 points more for the actor alone where pursuers are as fast
+    as the evader)."""
+    return Scaffold(imitate=1.0)
+
+
 @dataclass
 class AgentConfig:
     name: str = "sr2l"  # iac | sr2l | pfm
     sac: SACConfig = field(default_factory=SACConfig)
-    scaffold: Scaffold = field(default_factory=Scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
+    scaffold: Scaffold = field(default_factory=run_scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def check(self, obs_size: int = 72) -> None:
         with config_keys():
             checks.choice("agent.name", self.name, AGENTS)
         with config_keys("agent.sac."):
-            self.sac.check(obs_size, buffers=2 if self.name == "sr2l" and self.scaffold.counterfactuals else 1)
+            sr2l = self.name == "sr2l"
+            self.sac.check(obs_size, buffers=1 + (sr2l and self.scaffold.counterfactuals > 0)
+                           + 0.5 * (sr2l and self.scaffold.imitate > 0))
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
-                    checks.require(value == getattr(Scaffold(), key), f"agent.scaffold.{key}", value,
+                    checks.require(value == getattr(run_scaffold(), key), f"agent.scaffold.{key}", value,
                                    f"SR2L's scaffold; agent={self.name} has none")
         with config_keys("agent.scaffold."):
             self.scaffold.check()
@@ -693,6 +705,11 @@ def save_run_config(cfg: Config, path: str | Path) -> None:
     Path(path).write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
 
 
+#: keys a run's config.yaml may lack because it was written before they existed, with the value such a run used
+#: (today's defaults differ: without this an older run would load with another observation or scaffold)
+KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate": 0.0, "agent.scaffold.lookahead": 1}
+
+
 def load_run_config(run_dir: str | Path) -> TrainRun:
     """The typed config a run folder was made with (its ``config.yaml``), checked again."""
     from omegaconf import OmegaConf
@@ -708,6 +725,11 @@ def load_run_config(run_dir: str | Path) -> TrainRun:
     if OmegaConf.is_dict(agent) and agent.get("name") != "sr2l" and "scaffold" in agent:
         # the scaffold took no part in this run: its values are the defaults of the version that wrote the file
         del agent["scaffold"]
+    for key, then in KEYS_BEFORE_THEY_EXISTED.items():
+        parent, _, leaf = key.rpartition(".")
+        section = OmegaConf.select(raw, parent) if OmegaConf.is_dict(raw) else None
+        if OmegaConf.is_dict(section) and leaf not in section:
+            section[leaf] = then
     return to_config(raw, TrainRun)
 
 

@@ -26,14 +26,17 @@ template: |
   eval.episodes=200 eval.seed=1000000  the final evaluation on the paired seed bank eval.seed + k
   env.n_rays=72 env.t_max=300 env.dt=0.1  LIDAR rays in [1, 3600], steps per episode, seconds per step
   agent.sac.buffer_size=100000       replay buffer (must fit in half the machine's memory); batch_size <= it
-  agent.sac.net_arch=[64,64]         hidden widths in [1, 4096], at most 8 layers
+  agent.sac.net_arch=[256,256]       hidden widths in [1, 4096], at most 8 layers
+  env.observation=channels           channels: D_l, D_b and t_f side by side | state: the paper's Eq. (state)
   agent.scaffold.beta=0              SR2L: the planner acts when D_f < -beta, beta in [0, 100]
   agent.scaffold.lookahead=2         SR2L: the comparator's horizon in steps, in [1, 100] (1: the paper's)
+  agent.scaffold.imitate=1           SR2L: weight of the actor's copy of the planner's take-overs (0: off)
   agent.planner.k_b=10               the planner's pull to the boundary (k_p=1: its push from each pursuer), >= 0
   resume=<run folder>                continue a run from its newest complete checkpoint (only train.episodes may change)
 
   == Examples ==
   python -m cep.train debug=smoke                                   # a whole run in ~10 s
+  python -m cep.train experiment=paper                              # SR2L as the paper writes Algorithm 1
   python -m cep.train agent=iac arena=circle pursuers=50 ratios=v1_r2 train.episodes=1000
   python -m cep.train -m hydra/launcher=joblib seed=0,1,2 agent=iac,sr2l experiment=convergence
 

@@ -178,5 +178,6 @@ def test_bad_counterfactual_and_imitation_settings_are_refused_by_name(field, va
 def test_the_config_names_the_key_and_refuses_it_for_iac(compose):
     with pytest.raises(ConfigError, match=r"agent.scaffold.counterfactuals=40"):
         compose("agent.scaffold.counterfactuals=40").check()
-    with pytest.raises(ConfigError, match=r"agent.scaffold.imitate=1.0: SR2L's scaffold; agent=iac has none"):
-        compose("agent=iac", "agent.scaffold.imitate=1.0").check()
+    # the default imitate = 1 is SR2L's; any other value with IAC would be ignored, so it is refused
+    with pytest.raises(ConfigError, match=r"agent.scaffold.imitate=2.0: SR2L's scaffold; agent=iac has none"):
+        compose("agent=iac", "agent.scaffold.imitate=2.0").check()

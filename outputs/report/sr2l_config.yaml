@@ -27,8 +27,8 @@ agent:
     gradient_steps: 1
     ent_coef: auto
     net_arch:
-    - 64
-    - 64
+    - 256
+    - 256
     n_steps: 1
   scaffold:
     beta: 0.0
@@ -41,7 +41,7 @@ agent:
     reward: estimate
     counterfactuals: 0
     counterfactual_noise: 0.3
-    imitate: 0.0
+    imitate: 1.0
     lookahead: 2
     lookahead_capture_cost: 10.0
   planner:
@@ -66,6 +66,7 @@ env:
   - 0.0
   start_size: 20.0
   ray_frame: world
+  observation: channels
   reward_sign: -1.0
   escape_bonus: 0.0
   capture_penalty: 0.0

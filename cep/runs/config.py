@@ -370,9 +370,10 @@ class AgentConfig:
             self.sac.check(obs_size, buffers=1 + (sr2l and self.scaffold.counterfactuals > 0)
                            + 0.5 * (sr2l and self.scaffold.imitate > 0))
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
+            default = run_scaffold()
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
-                    checks.require(value == getattr(run_scaffold(), key), f"agent.scaffold.{key}", value,
+                    checks.require(value == getattr(default, key), f"agent.scaffold.{key}", value,
                                    f"SR2L's scaffold; agent={self.name} has none")
         with config_keys("agent.scaffold."):
             self.scaffold.check()

@@ -11,7 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import cep
 from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
                                        counterfactual_label)
-from cep.agents.sr2l import SR2L, Scaffold
+from cep.agents.sr2l import SR2L, Scaffold, ScaffoldChoice, actor_acts
 from cep.runs.config import ConfigError
 from cep.sim.checks import ParameterError
 
@@ -158,6 +158,51 @@ def test_imitation_remembers_every_takeover_and_pulls_the_actor_towards_the_plan
     assert distance() < 0.3 * before and np.mean(losses[-30:]) < 0.3 * np.mean(losses[:30])
 
 
+def test_actor_acts_swaps_only_the_chosen_envs():
+    choice = ScaffoldChoice(executed=np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]]),
+                            takeover=np.array([True, True, False]), r_r=np.array([-0.3, -0.2, -0.1]),
+                            r_p=np.array([-0.1, -0.1, -0.2]), d_f=np.array([-200.0, -100.0, 50.0]),
+                            planner_action=np.array([[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]]))
+    actor = np.array([[0.1, 0.2], [0.3, 0.4], [-1.0, 0.0]])
+    out = actor_acts(choice, actor, alone=np.array([True, False, True]))
+    np.testing.assert_array_equal(out.executed, [[0.1, 0.2], [0.0, 1.0], [-1.0, 0.0]])
+    np.testing.assert_array_equal(out.takeover, [False, True, False])
+    for field in ("r_r", "r_p", "d_f", "planner_action"):
+        np.testing.assert_array_equal(getattr(out, field), getattr(choice, field))
+
+
+@pytest.mark.parametrize("dagger", [1.0, 0.5])
+def test_dagger_executes_the_actor_yet_remembers_the_planner_where_it_would_have_taken_over(dagger):
+    steps = []
+
+    class Recording(SR2L):
+        def choose(self, actor_action):
+            steps.append([actor_action.copy()])
+            return super().choose(actor_action)
+
+        def _sample_action(self, *args, **kwargs):
+            action, buffer_action = super()._sample_action(*args, **kwargs)
+            steps[-1] += [action.copy(), self._labels]
+            return action, buffer_action
+
+    model = small_sr2l(Scaffold(imitate=1.0, dagger=dagger), cls=Recording, learning_starts=10_000)
+    model.learn(total_timesteps=200)
+    alone_rng = np.random.default_rng([0, 2])  # the model's own stream for Scaffold.dagger (seed 0)
+    executed_takeovers = 0
+    for actor, executed, labels in steps:
+        alone = alone_rng.random(1) < dagger
+        np.testing.assert_array_equal(executed, np.where(alone[:, None], actor, labels.executed))
+        executed_takeovers += int((labels.takeover & ~alone).sum())
+    comparator_takeovers = sum(int(labels.takeover.sum()) for _, _, labels in steps)
+    assert model._imitation_count == comparator_takeovers > 50  # every comparator take-over is remembered
+    assert model.pop_scaffold_stats()["takeover_rate"] * len(steps) == pytest.approx(executed_takeovers)
+    if dagger == 1.0:
+        assert executed_takeovers == 0
+    remembered = model._imitation_actions[:model._imitation_count]
+    np.testing.assert_array_equal(remembered, np.concatenate([labels.planner_action[labels.takeover]
+                                                              for _, _, labels in steps]))
+
+
 def test_without_imitation_nothing_is_remembered():
     model = small_sr2l(Scaffold())
     model.learn(total_timesteps=100)
@@ -169,10 +214,17 @@ def test_without_imitation_nothing_is_remembered():
     ("counterfactuals", 2.5, r"counterfactuals=2.5: must be an integer"),
     ("counterfactual_noise", 0.0, r"counterfactual_noise=0.0: must be a finite number in \(0, 2\]"),
     ("imitate", -1.0, r"imitate=-1.0: must be a finite number in \[0, 100\]"),
+    ("dagger", 1.5, r"dagger=1.5: must be a finite number in \[0, 1\]"),
 ])
 def test_bad_counterfactual_and_imitation_settings_are_refused_by_name(field, value, message):
     with pytest.raises(ParameterError, match=message):
         Scaffold(**{field: value}).check()
+
+
+def test_dagger_without_imitation_is_refused():
+    # the actor would just act alone on some steps, and the labels it exists for would go nowhere
+    with pytest.raises(ParameterError, match=r"dagger=0.5: labels take-overs for the distillation: it needs imitate > 0"):
+        Scaffold(dagger=0.5).check()
 
 
 def test_the_config_names_the_key_and_refuses_it_for_iac(compose):
@@ -181,3 +233,8 @@ def test_the_config_names_the_key_and_refuses_it_for_iac(compose):
     # the default imitate = 1 is SR2L's; any other value with IAC would be ignored, so it is refused
     with pytest.raises(ConfigError, match=r"agent.scaffold.imitate=2.0: SR2L's scaffold; agent=iac has none"):
         compose("agent=iac", "agent.scaffold.imitate=2.0").check()
+    with pytest.raises(ConfigError, match=r"agent.scaffold.dagger=0.5: SR2L's scaffold; agent=iac has none"):
+        compose("agent=iac", "agent.scaffold.dagger=0.5").check()
+    with pytest.raises(ConfigError, match=r"agent.scaffold.dagger=0.5: labels take-overs .* needs imitate > 0"):
+        compose("agent.scaffold.dagger=0.5", "agent.scaffold.imitate=0").check()
+    assert compose("agent.scaffold.dagger=0.5").check().agent.scaffold.dagger == 0.5

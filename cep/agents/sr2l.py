@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional, Sequence
 
 import numpy as np
@@ -68,6 +68,10 @@ class Scaffold:
     # distil the scaffold (beyond the paper): after each SAC update, one actor step on
     # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off
     imitate: float = 0.0
+    # DAgger for the distillation (beyond the paper): the fraction of training steps (drawn per env and step) on
+    # which the actor's own action is executed although the comparator chose the planner's; the planner's action
+    # is still remembered for the imitation there, so the memory covers states the actor alone reaches. 0: off
+    dagger: float = 0.0
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
     # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper).
     # 2 by default: every Table 1 cell at or above the paper on 3 of 3 seeds vs 23-24 cells with one (README)
@@ -94,6 +98,9 @@ class Scaffold:
         checks.integer("counterfactuals", self.counterfactuals, low=0, high=MAX_COUNTERFACTUALS)
         checks.positive("counterfactual_noise", self.counterfactual_noise, high=2.0)
         checks.number("imitate", self.imitate, low=0.0, high=MAX_IMITATE)
+        checks.number("dagger", self.dagger, low=0.0, high=1.0)
+        checks.require(self.dagger == 0 or self.imitate > 0, "dagger", self.dagger,
+                       "labels take-overs for the distillation: it needs imitate > 0")
         checks.integer("lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
         checks.number("lookahead_capture_cost", self.lookahead_capture_cost, low=0.0, high=MAX_CAPTURE_COST)
         checks.require(self.lookahead == 1 or self.comparator == "estimator", "lookahead", self.lookahead,
@@ -130,6 +137,12 @@ class ScaffoldChoice:
     r_p: np.ndarray  # (n,) the planner's predicted reward
     d_f: np.ndarray  # (n,) Eq. (diff) on the comparator's scores
     planner_action: np.ndarray  # (n, 2)
+
+
+def actor_acts(choice: ScaffoldChoice, actor_action: np.ndarray, alone: np.ndarray) -> ScaffoldChoice:
+    """``choice`` with the actor's own action executed (and no take-over) where ``alone`` (Scaffold.dagger)."""
+    return replace(choice, executed=np.where(alone[:, None], actor_action, choice.executed),
+                   takeover=choice.takeover & ~alone)
 
 
 #: min twin Q of a batch of (unscaled) actions for each batch given, in one call: (obs, *actions) -> [q, ...]
@@ -199,9 +212,11 @@ class SR2L(SAC):
         self.planner = planner or PotentialField()
         self.capture_penalty = capture_penalty
         self._choice: ScaffoldChoice | None = None
+        self._labels: ScaffoldChoice | None = None  # the comparator's own decision, remembered for the imitation
         seed = kwargs.get("seed")
         self._fade_rng = np.random.default_rng(seed)
         self._counterfactual_rng = np.random.default_rng(None if seed is None else [seed, 1])
+        self._dagger_rng = np.random.default_rng(None if seed is None else [seed, 2])
         self._pending: list | None = None
         self.counterfactual_seconds, self.counterfactuals_stored = 0.0, 0
         self.reset_scaffold_stats()
@@ -265,10 +280,12 @@ class SR2L(SAC):
     # -- the two SAC hooks ---------------------------------------------------------------------
     def _sample_action(self, learning_starts, action_noise=None, n_envs=1):
         action, buffer_action = super()._sample_action(learning_starts, action_noise, n_envs)
-        self._choice = None
+        self._choice = self._labels = None
         if not self.scaffold_active():
             return action, buffer_action
-        self._choice = self.choose(action)
+        self._choice = self._labels = self.choose(action)
+        if self.scaffold.dagger:
+            self._choice = actor_acts(self._labels, action, self._dagger_rng.random(n_envs) < self.scaffold.dagger)
         self._record(self._choice)
         if self.scaffold.counterfactuals:
             self._prepare_counterfactuals(action, self._choice)
@@ -283,7 +300,7 @@ class SR2L(SAC):
         if self._pending is not None:
             self._store_counterfactuals(replay_buffer, new_obs, reward, dones, infos)
         if c is not None and self.scaffold.imitate:
-            self._remember_takeovers(c)
+            self._remember_takeovers(self._labels)
         if c is not None and self.scaffold.store_action == "both":
             # beyond the paper: the planner's action with its estimated reward r_p. Its next state is the one
             # actually reached, an approximation when the actor's action was executed; with the paper's
@@ -382,7 +399,7 @@ class SR2L(SAC):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["_choice", "_stats_steps", "_stats_takeovers", "_stats_d_f",
+        return super()._excluded_save_params() + ["_choice", "_labels", "_stats_steps", "_stats_takeovers", "_stats_d_f",
                                                   "_inner_cache", "capture_penalty", "_pending", "_imitation_obs",
                                                   "counterfactual_seconds", "counterfactuals_stored",
                                                   "_imitation_actions", "_imitation_next", "_imitation_count"]

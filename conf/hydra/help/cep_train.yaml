@@ -31,6 +31,7 @@ template: |
   agent.scaffold.beta=0              SR2L: the planner acts when D_f < -beta, beta in [0, 100]
   agent.scaffold.lookahead=2         SR2L: the comparator's horizon in steps, in [1, 100] (1: the paper's)
   agent.scaffold.imitate=1           SR2L: weight of the actor's copy of the planner's take-overs (0: off)
+  agent.scaffold.dagger=0            SR2L: fraction of training steps the actor acts where the planner would, in [0, 1]
   agent.planner.k_b=10               the planner's pull to the boundary (k_p=1: its push from each pursuer), >= 0
   resume=<run folder>                continue a run from its newest complete checkpoint (only train.episodes may change)
 

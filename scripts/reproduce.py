@@ -7,10 +7,10 @@
     python scripts/reproduce.py --no-iac                 # without IAC's column
     python scripts/reproduce.py --sr2l-overrides agent.scaffold.beta=10 -- train.episodes=300    # a variant
 
-Steps (each skipped when its results exist, so an interrupted reproduction continues):
-1. train SR2L and IAC on the default environment (``cep.train``, two runs at a time) into
-   ``<work>/<agent>_seed<k>``;
-2. Table 1: ``cep.evaluate -m experiment=table1`` for each policy and seed (joblib in parallel) into
+Steps (each skipped when its results exist, so an interrupted reproduction continues), ``--jobs`` at a time,
+each as soon as the training it needs has finished (:mod:`cep.runs.scheduler`):
+1. train SR2L and IAC on the default environment (``cep.train``) into ``<work>/<agent>_seed<k>``;
+2. Table 1: ``cep.evaluate -m experiment=table1`` for each policy and seed into
    ``<work>/table1/<label>/seed<k>`` (PFM, which learns nothing, once into ``<work>/table1/pfm``);
 3. generalisation: ``cep.evaluate -m experiment=generalisation`` for SR2L (the first seed) and PFM;
 4. the report in ``<report>``: table1.md/csv (a row per policy, seed and cell), default_cell.md,
@@ -25,8 +25,8 @@ import shlex
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Callable
 
 from cep.agents.policies import load_policy
 from cep.analysis.figures import episode_figures, monte_carlo_figure
@@ -34,18 +34,22 @@ from cep.analysis.report import (collect_cells, collect_results, default_cell_ta
                                  table1_rows, write_table1)
 from cep.runs.config import load_run_config
 from cep.runs.episodes import read_episodes
+from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS: list[str] = []
 
 
-def run(cmd: list[str]) -> float:
-    """Run one step from the repository root; returns its wall time."""
-    shown = ["python" if c == sys.executable else c.replace(f"{ROOT}/", "") for c in cmd]
-    COMMANDS.append(" ".join(shlex.quote(c) for c in shown))
-    print("+", COMMANDS[-1], flush=True)
+def run(cmd: list[str] | Callable[[], object]) -> float:
+    """Run one step (a command, from the repository root, or a function of this script); returns its wall time."""
     start = time.perf_counter()
-    subprocess.run(cmd, cwd=ROOT, check=True)
+    if callable(cmd):
+        cmd()
+    else:
+        shown = ["python" if c == sys.executable else c.replace(f"{ROOT}/", "") for c in cmd]
+        COMMANDS.append(" ".join(shlex.quote(c) for c in shown))
+        print("+", COMMANDS[-1], flush=True)
+        subprocess.run(cmd, cwd=ROOT, check=True)
     return round(time.perf_counter() - start, 1)
 
 
@@ -53,12 +57,44 @@ def cep(*args: str) -> list[str]:
     return [sys.executable, "-m", *args]
 
 
-def run_parallel(cmds: list[list[str]], jobs: int) -> float:
-    """Run independent steps ``jobs`` at a time (single-threaded trainings); returns the wall time of all."""
-    start = time.perf_counter()
-    with ThreadPoolExecutor(jobs) as pool:
-        list(pool.map(run, cmds))
-    return round(time.perf_counter() - start, 1)
+def sweep_dir(work: Path, label: str, seed: int | None) -> Path:
+    return work / "table1" / label / ("" if seed is None else f"seed{seed}")
+
+
+def episode_figures_of(run_dir: Path, report: Path) -> Callable[[], object]:
+    """Figs. 3-4 of the deployed SR2L run ``run_dir``, as a step (one episode: one torch thread is plenty)."""
+    def draw():
+        import torch
+
+        torch.set_num_threads(1)
+        trained = load_run_config(run_dir)
+        episode_figures(trained.env_kwargs(), load_policy(run_dir, "deployed"), report, trained.eval.seed,
+                        "SR2L evader (deployed)")
+    return draw
+
+
+def reproduction_steps(args, runs: dict, policies: dict, work: Path, report: Path) -> list[Step]:
+    """Every training, sweep and episode figure, the long ones first: a sweep needs only its own policy's training,
+    so the planner's sweeps fill a core that a finished training frees. Each sweep plays its cells one after another
+    (the basic launcher): the steps, not the cells, share the cores."""
+    steps = [Step(f"train_{agent}_seed{seed}", cep(
+        "cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false", *args.train_overrides,
+        *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")) for (agent, seed), run in runs.items()]
+    sequential = ["hydra/launcher=basic", f"eval.episodes={args.episodes}"]
+    slowest_first = ("sr2l", "iac", "sr2l_actor", "pfm")  # the deployed scaffold's estimates; IAC's longer episodes
+    for (label, seed), chosen in sorted(policies.items(), key=lambda item: slowest_first.index(item[0][0])):
+        trained = () if seed is None else (f"train_{'iac' if label == 'iac' else 'sr2l'}_seed{seed}",)
+        steps.append(Step(f"table1_{label}" + ("" if seed is None else f"_seed{seed}"), cep(
+            "cep.evaluate", "-m", "experiment=table1", *chosen, *sequential,
+            f"hydra.sweep.dir={sweep_dir(work, label, seed)}"), trained))
+    first = args.seeds[0]
+    for label, seed in (("sr2l", first), ("pfm", None)):
+        trained = () if seed is None else (f"train_sr2l_seed{seed}",)
+        steps.append(Step(f"generalisation_{label}", cep(
+            "cep.evaluate", "-m", "experiment=generalisation", *policies[label, seed], *sequential,
+            f"hydra.sweep.dir={work / 'generalisation' / label}"), trained))
+    steps.append(Step("episode_figures", episode_figures_of(runs["sr2l", first], report), (f"train_sr2l_seed{first}",)))
+    return steps
 
 
 def main(argv=None) -> None:
@@ -77,10 +113,6 @@ def main(argv=None) -> None:
     report.mkdir(parents=True, exist_ok=True)
     agents = ["sr2l"] + ([] if args.no_iac else ["iac"])
     runs = {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
-    timing: dict = {"training_s": run_parallel(
-        [cep("cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false",
-             *args.train_overrides, *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")
-         for (agent, seed), run in runs.items()], args.jobs)}
     # label -> the evaluate arguments of its policy, per training seed (None: PFM, which is not trained)
     policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}
     for seed in args.seeds:
@@ -89,21 +121,11 @@ def main(argv=None) -> None:
         policies["sr2l_actor", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"]
         if not args.no_iac:
             policies["iac", seed] = ["agent=iac", f"model={runs['iac', seed]}"]
-    launcher = ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}"]
-
-    def sweep_dir(label: str, seed: int | None) -> Path:
-        return work / "table1" / label / ("" if seed is None else f"seed{seed}")
-
-    for (label, seed), chosen in policies.items():
-        timing[f"{label}_table1_s" + ("" if seed is None else f"_seed{seed}")] = run(cep(
-            "cep.evaluate", "-m", "experiment=table1", *chosen, f"eval.episodes={args.episodes}", *launcher,
-            f"hydra.sweep.dir={sweep_dir(label, seed)}"))
     first = args.seeds[0]
-    for label, seed in (("sr2l", first), ("pfm", None)):
-        timing[f"{label}_generalisation_s"] = run(cep("cep.evaluate", "-m", "experiment=generalisation",
-                                                      *policies[label, seed], f"eval.episodes={args.episodes}",
-                                                      *launcher, f"hydra.sweep.dir={work / 'generalisation' / label}"))
-    sweeps = {key: collect_cells(sweep_dir(*key)) for key in policies}
+    start = time.perf_counter()
+    timing = {f"{name}_s": wall for name, wall in run_steps(reproduction_steps(args, runs, policies, work, report),
+                                                             args.jobs, run).items()}
+    sweeps = {key: collect_cells(sweep_dir(work, *key)) for key in policies}
     rows = [row for (label, seed), cells in sweeps.items() for row in table1_rows({label: cells}, seed)]
     write_table1(rows, report)
     generalisation = {label: collect_results(work / "generalisation" / label) for label in ("sr2l", "pfm")}
@@ -113,15 +135,14 @@ def main(argv=None) -> None:
     trained = load_run_config(sr2l_run)
     default_cell = (float(trained.speed_ratio), float(trained.sensing_ratio), int(trained.pursuers))  # trained in
     (report / "default_cell.md").write_text("\n".join(default_cell_table(rows, default_cell)) + "\n")
-    episode_figures(trained.env_kwargs(), load_policy(sr2l_run, "deployed"), report, trained.eval.seed,
-                    "SR2L evader (deployed)")
     monte_carlo_figure({label.upper(): read_episodes(Path(sweeps[label, seed][default_cell]["dir"]) / "episodes.csv")
                         for label, seed in policies if seed in (first, None)}, report / "fig6_monte_carlo.png")
 
     train_metrics = json.loads((sr2l_run / "metrics.json").read_text())
-    timing["reproduction_s"] = round(sum(timing.values()), 1)
-    timing["note"] = ("wall seconds of each step of this invocation; a step whose results existed (a finished run, "
-                      "evaluated cells) was skipped and took only its start-up")
+    timing["reproduction_s"] = round(time.perf_counter() - start, 1)  # with the report and figures
+    timing["note"] = ("wall seconds of each step of this invocation, run --jobs at a time as their inputs are ready "
+                      "(so they overlap); reproduction_s: the whole, from the first step to the report; a step whose "
+                      "results existed (a finished run, evaluated cells) was skipped and took only its start-up")
     timing["sr2l_training_inside_s"] = train_metrics["train"]["wall_s"]
     (report / "timing.json").write_text(json.dumps(timing, indent=2))
     (report / "sr2l_metrics.json").write_text(json.dumps(train_metrics, indent=2))

@@ -204,6 +204,16 @@ def test_a_saved_run_config_loads_back_equal(tmp_path, compose):
         load_run_config(tmp_path / "nowhere")
 
 
+def test_a_run_config_is_read_once_per_file_version_and_each_caller_gets_its_own_copy(tmp_path, compose):
+    save_run_config(compose("pursuers=12"), tmp_path / "config.yaml")
+    first = load_run_config(tmp_path)
+    first.pursuers = 40  # a caller's change stays its own
+    assert load_run_config(tmp_path).pursuers == 12
+    save_run_config(compose("pursuers=7", "arena=star"), tmp_path / "config.yaml")  # the run folder re-made
+    again = load_run_config(tmp_path)
+    assert (again.pursuers, again.arena.kind) == (7, "star")
+
+
 def test_an_older_run_without_a_scaffold_loads_whatever_scaffold_defaults_it_recorded(tmp_path, compose):
     """An IAC run saved when the scaffold's defaults were others (beta 10 then) still loads: its scaffold did nothing."""
     cfg = compose("agent=iac", "pursuers=12")

@@ -7,7 +7,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import cep
 from cep.agents.planner import PotentialField
-from cep.agents.policies import ActorPolicy, DeployedSR2L, PlannerPolicy, load_policy, model_path, trained_policy
+from cep.agents.policies import (ActorPolicy, DeployedSR2L, PlannerPolicy, deterministic_actions, load_policy, model_path,
+                                 saved_agent, trained_policy)
 from cep.agents.sr2l import SR2L, Scaffold, percentage_difference
 from cep.sim.reward import predict_reward
 
@@ -57,6 +58,22 @@ def test_the_planner_and_an_actor_alone_never_report_a_planner_choice(make_env, 
     assert acted is None
 
 
+@pytest.mark.parametrize("algorithm", [SR2L, SAC])
+def test_the_lean_deterministic_actions_equal_sb3_predict_bit_for_bit(algorithm):
+    model = algorithm("MlpPolicy", venv(), policy_kwargs={"net_arch": [32, 32]}, seed=3)
+    obs = np.random.default_rng(0).uniform(-2, 2, (64,) + model.observation_space.shape)
+    for batch in (obs[:1], obs.astype(np.float32)):  # one env and a batch; float64 and float32 observations
+        expected = model.predict(batch, deterministic=True)[0]
+        np.testing.assert_array_equal(deterministic_actions(model, batch), expected)
+    assert np.abs(expected).max() < 1 and len(np.unique(expected)) > 100  # real, unsaturated actions compared
+
+
+def test_the_lean_deterministic_actions_honour_a_models_own_predict(fixed_actor):
+    model = fixed_actor([0.25, -0.5])("MlpPolicy", venv(), policy_kwargs={"net_arch": [8]})
+    np.testing.assert_array_equal(deterministic_actions(model, np.zeros((3,) + model.observation_space.shape)),
+                                  [[0.25, -0.5]] * 3)
+
+
 def test_trained_policy_labels_and_a_completed_fade(tmp_path):
     sr2l = SR2L("MlpPolicy", venv(), policy_kwargs={"net_arch": [8]})
     assert isinstance(trained_policy(sr2l), DeployedSR2L) and trained_policy(sr2l).label == "sr2l"
@@ -69,6 +86,13 @@ def test_trained_policy_labels_and_a_completed_fade(tmp_path):
     assert trained_policy(iac).label == "iac" and trained_policy(iac, "actor").label == "iac"
     with pytest.raises(ValueError, match="mode='both'"):
         trained_policy(sr2l, "both")
+
+
+def test_the_saved_agent_is_read_again_when_the_zip_is_replaced(tmp_path):
+    SR2L("MlpPolicy", venv(), policy_kwargs={"net_arch": [8]}).save(tmp_path / "model.zip")
+    assert saved_agent(tmp_path / "model.zip") == "sr2l"
+    SAC("MlpPolicy", venv(), policy_kwargs={"net_arch": [8]}).save(tmp_path / "model.zip")
+    assert saved_agent(tmp_path / "model.zip") == "iac"
 
 
 def test_load_policy_from_a_run_folder_or_a_zip(tmp_path):

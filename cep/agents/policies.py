@@ -7,6 +7,7 @@ per env, whether the planner chose the action (``None`` where the question does 
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Protocol, Sequence
 
@@ -43,6 +44,23 @@ class PlannerPolicy:
         return np.stack([self.planner.action(env.sensed) for env in envs]), None
 
 
+def deterministic_actions(model, obs: np.ndarray) -> np.ndarray:
+    """``model.predict(obs, deterministic=True)[0]`` for a batch of observations of a SAC model, bit for bit, without
+    the Gaussian SB3 builds only to take its mode: tanh(mu) of the actor's features, unscaled to the action space.
+    It halves the network's share of an evaluation step."""
+    import torch
+    from stable_baselines3.common.base_class import BaseAlgorithm
+
+    actor = model.policy.actor
+    if actor.use_sde or type(model).predict is not BaseAlgorithm.predict:  # gSDE, or a model's own predict
+        return model.predict(obs, deterministic=True)[0]
+    with torch.no_grad():  # SB3's obs_to_tensor: a float tensor
+        features = actor.extract_features(torch.as_tensor(obs, dtype=torch.float32, device=model.device),
+                                          actor.features_extractor)
+        squashed = torch.tanh(actor.mu(actor.latent_pi(features)))
+    return model.policy.unscale_action(squashed.cpu().numpy())
+
+
 class ActorPolicy:
     """A trained actor alone, deterministic: no scaffold at test time."""
 
@@ -50,7 +68,7 @@ class ActorPolicy:
         self.model, self.label = model, label
 
     def act(self, obs, envs):
-        return self.model.predict(obs, deterministic=True)[0], None
+        return deterministic_actions(self.model, obs), None
 
 
 class DeployedSR2L:
@@ -63,7 +81,7 @@ class DeployedSR2L:
         self.model = model
 
     def act(self, obs, envs):
-        actor = self.model.predict(obs, deterministic=True)[0]
+        actor = deterministic_actions(self.model, obs)
         choice = scaffold_step(envs, actor, self.model.planner, self.model.scaffold, obs, self.model.critic_values)
         return choice.executed, choice.takeover
 
@@ -77,11 +95,24 @@ def model_path(path: str | Path) -> Path:
     return zip_path
 
 
+def file_version(path: str | Path) -> tuple[str, int, int, int]:
+    """What tells one version of a file from another, for the per-process caches of what a run folder holds (its
+    model's kind here, its config in :func:`cep.runs.config.load_run_config`): real path, inode, mtime, size."""
+    stat = Path(path).stat()
+    return str(Path(path).resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_size
+
+
 def saved_agent(zip_path: str | Path) -> str:
-    """``sr2l`` for a model saved by :class:`SR2L` (it carries its scaffold), ``iac`` for plain SAC."""
+    """``sr2l`` for a model saved by :class:`SR2L` (it carries its scaffold), ``iac`` for plain SAC (read once per
+    process and file version: a sweep asks it of every cell)."""
+    return _saved_agent(*file_version(zip_path))
+
+
+@functools.lru_cache(maxsize=32)
+def _saved_agent(path: str, *version: int) -> str:
     from stable_baselines3.common.save_util import load_from_zip_file
 
-    data, _, _ = load_from_zip_file(zip_path, load_data=True, device="cpu")
+    data, _, _ = load_from_zip_file(path, load_data=True, device="cpu")
     return "sr2l" if "scaffold" in data else "iac"
 
 

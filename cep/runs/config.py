@@ -17,6 +17,8 @@ change. :func:`hydra_entry` composes and checks every job of a command before Hy
 
 from __future__ import annotations
 
+import copy
+import functools
 import math
 import os
 import re
@@ -29,7 +31,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 
 import cep.conf
 from cep.agents.planner import PotentialField
-from cep.agents.policies import SR2L_MODES
+from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import Scaffold
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
@@ -712,16 +714,23 @@ KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate"
 
 
 def load_run_config(run_dir: str | Path) -> TrainRun:
-    """The typed config a run folder was made with (its ``config.yaml``), checked again."""
-    from omegaconf import OmegaConf
+    """The typed config a run folder was made with (its ``config.yaml``), checked again.
 
+    Read once per process and file version (a sweep's every cell asks for its model's run): a copy each call."""
     path = Path(run_dir) / "config.yaml"
     if not path.is_file():
         raise ConfigError("run folder", str(run_dir), "no config.yaml there; not a cep run folder")
+    return copy.deepcopy(_read_run_config(str(run_dir), *file_version(path)))
+
+
+@functools.lru_cache(maxsize=32)
+def _read_run_config(run_dir: str, path: str, *version: int) -> TrainRun:
+    from omegaconf import OmegaConf
+
     try:
         raw = OmegaConf.load(path)
     except Exception as err:  # yaml's errors are of several types
-        raise ConfigError("run folder", str(run_dir), f"its config.yaml cannot be read: {err}") from None
+        raise ConfigError("run folder", run_dir, f"its config.yaml cannot be read: {err}") from None
     agent = raw.get("agent") if OmegaConf.is_dict(raw) else None
     if OmegaConf.is_dict(agent) and agent.get("name") != "sr2l" and "scaffold" in agent:
         # the scaffold took no part in this run: its values are the defaults of the version that wrote the file

@@ -1,0 +1,66 @@
+import threading
+
+import pytest
+
+from cep.runs.scheduler import Step, run_steps
+
+
+class Recorder:
+    """A ``run`` that logs each command's start and end; a command in ``fail`` raises."""
+
+    def __init__(self, fail=(), barrier=None):
+        self.events, self.lock, self.fail, self.barrier = [], threading.Lock(), set(fail), barrier
+        self.running = self.most_running = 0
+
+    def __call__(self, command):
+        name = command[0]
+        with self.lock:
+            self.events.append(("start", name))
+            self.running += 1
+            self.most_running = max(self.most_running, self.running)
+        if self.barrier is not None and name in ("a", "b"):
+            self.barrier.wait(timeout=10)  # raises BrokenBarrierError unless a and b run at the same time
+        with self.lock:
+            self.running -= 1
+            self.events.append(("end", name))
+        if name in self.fail:
+            raise RuntimeError(f"{name} failed")
+        return float(len(name))
+
+
+def test_one_job_runs_the_first_ready_step_in_list_order():
+    steps = [Step("x", ["x"]), Step("yy", ["yy"], after=("x",)), Step("z", ["z"]), Step("w", ["w"], after=("yy",))]
+    run = Recorder()
+    assert run_steps(steps, 1, run) == {"x": 1.0, "yy": 2.0, "z": 1.0, "w": 1.0}
+    assert [name for kind, name in run.events if kind == "start"] == ["x", "yy", "z", "w"]
+
+
+def test_two_jobs_overlap_and_a_step_waits_for_what_it_needs():
+    steps = [Step("a", ["a"]), Step("b", ["b"]), Step("c", ["c"], after=("a", "b")), Step("d", ["d"], after=("c",))]
+    run = Recorder(barrier=threading.Barrier(2))
+    run_steps(steps, 2, run)
+    events = run.events
+    assert run.most_running == 2
+    assert events.index(("start", "c")) > max(events.index(("end", "a")), events.index(("end", "b")))
+    assert events.index(("start", "d")) > events.index(("end", "c"))
+
+
+def test_a_failure_is_raised_and_nothing_starts_after_it():
+    steps = [Step("a", ["a"]), Step("b", ["b"], after=("a",)), Step("c", ["c"])]
+    run = Recorder(fail={"a"})
+    with pytest.raises(RuntimeError, match="a failed"):
+        run_steps(steps, 1, run)
+    assert run.events == [("start", "a"), ("end", "a")]
+
+
+@pytest.mark.parametrize("steps, jobs, message", [
+    ([Step("a", ["a"]), Step("a", ["b"])], 1, r"step names repeat: \['a'\]"),
+    ([Step("a", ["a"], after=("b",))], 1, r"steps depend on no listed step: \['b'\]"),
+    ([Step("a", ["a"])], 0, "jobs=0: must be at least 1"),
+    ([Step("a", ["a"], after=("b",)), Step("b", ["b"], after=("a",))], 2, r"steps wait on each other: \['a', 'b'\]"),
+])
+def test_bad_steps_are_refused_by_name(steps, jobs, message):
+    run = Recorder()
+    with pytest.raises(ValueError, match=message):
+        run_steps(steps, jobs, run)
+    assert run.events == []

@@ -14,7 +14,7 @@ from cep.sim import checks
 from cep.sim.arena import Arena
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
-from cep.sim.reward import observation, outcome, regret, reward_value, time_factor
+from cep.sim.reward import channel_observation, observation, outcome, regret, reward_value
 from cep.sim.sensors import cast_rays, candidate_rays
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
@@ -275,13 +275,16 @@ class ConfinementEscapeEnv(gym.Env):
         self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
                               d_b, self._nearest_boundary)
+        if self.observation == "channels":
+            obs = np.empty(2 * self.n_rays + 1, dtype=np.float32)
+            channel_observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius,
+                                self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max), obs,
+                                self._d_l, self._d_b)
+            return obs
         obs = np.empty(self.n_rays, dtype=np.float32)
         observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius, self.max_boundary_distance,
                     self.k_s, float(self.t), float(self.t_max), self.lidar_weight, self.boundary_weight, obs,
                     self._d_l, self._d_b)
-        if self.observation == "channels":
-            return np.concatenate((self._d_l, self._d_b, [time_factor(float(self.t), float(self.t_max))])).astype(
-                np.float32)
         return obs
 
     # -- read-only views of the current step, for rendering, figures and tests -------------------

@@ -165,3 +165,17 @@ def observation(lidar: np.ndarray, boundary_ranges: np.ndarray, max_range: float
     d_l[:] = lidar_levels(lidar, max_range, k_s)
     d_b[:] = boundary_levels(boundary_ranges, max_boundary_distance, k_s)
     obs[:] = state(d_l, d_b, time_factor(t, t_max), w_l, w_b)
+
+
+@njit(cache=True)
+def channel_observation(lidar: np.ndarray, boundary_ranges: np.ndarray, max_range: float,
+                        max_boundary_distance: float, k_s: float, t: float, t_max: float, obs: np.ndarray,
+                        d_l: np.ndarray, d_b: np.ndarray) -> None:
+    """The channels observation (beyond the paper) in one compiled call, written into ``obs`` (float32, 2 N_s + 1),
+    ``d_l`` and ``d_b``: the two terms of Eq. (state) side by side instead of summed, then Eq. (timefactor)."""
+    n = d_l.shape[0]
+    d_l[:] = lidar_levels(lidar, max_range, k_s)
+    d_b[:] = boundary_levels(boundary_ranges, max_boundary_distance, k_s)
+    obs[:n] = d_l
+    obs[n:2 * n] = d_b
+    obs[2 * n] = time_factor(t, t_max)

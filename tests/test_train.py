@@ -163,6 +163,20 @@ def test_checkpoints_hold_every_transition_of_their_steps(tmp_path, monkeypatch,
         assert pos == steps  # one env, no wrap-around: one buffer row per env step
 
 
+def test_train_cells_table1_v1_draws_only_the_cells_where_pursuers_are_as_fast_as_the_evader(smoke):
+    from cep.runs.train import make_vec_env, training_cells
+
+    assert training_cells(smoke()) == []
+    assert len(training_cells(smoke("train.cells=table1"))) == 25
+    cfg = smoke("train.cells=table1_v1")
+    assert training_cells(cfg) == [(1.0, r, m) for r in (1.0, 2.0) for m in (10, 20, 30, 40, 50)]
+    mixture = make_vec_env(cfg, cfg.env_kwargs(), 0).envs[0].env  # the Monitor's env
+    evader_speed = cfg.env.evader_max_speed
+    assert sorted((c.unwrapped.n_pursuers, c.unwrapped.evader_sensing_radius / cfg.env.pursuer_sensing_radius)
+                  for c in mixture.cells) == sorted((m, r) for r in (1.0, 2.0) for m in (10, 20, 30, 40, 50))
+    assert {c.unwrapped.pursuer_speed_range[1] for c in mixture.cells} == {evader_speed}
+
+
 def test_a_long_horizon_run_trains_on_table_cells_with_the_horizon_penalty(tmp_path, smoke):
     cfg = smoke("experiment=long_horizon", "train.episodes=4", "agent.sac.n_steps=3")
     assert (cfg.agent.sac.gamma, cfg.agent.scaffold.reward, cfg.train.capture_penalty, cfg.train.cells) == \

@@ -40,7 +40,7 @@ from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
-TRAIN_CELLS = ("default", "table1")
+TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: the Hydra configs: the package ``cep.conf`` (the repository's ``conf/``; inside a wheel, ``cep/conf/``)
 CONF_PACKAGE = "cep.conf"
 CONF_DIR = Path(cep.conf.__file__).resolve().parent
@@ -396,7 +396,9 @@ class TrainConfig:
     # the training env's reward on capture (cep.runs.shaping): "0" none | a number c in [0, 1e6] (-c) | "horizon"
     # (the discounted regret of standing still until the time-out, so a capture never beats a time-out)
     capture_penalty: str = "0"
-    cells: str = "default"  # default: the run's own env | table1: a Table 1 cell (pursuers, V', R') per episode
+    # default: the run's own env | table1: a Table 1 cell (pursuers, V', R') per episode | table1_v1: one of its 10
+    # cells with V' = 1 (R' 1 or 2, 10-50 pursuers), where pursuers are as fast as the evader
+    cells: str = "default"
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)

@@ -55,16 +55,23 @@ def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     penalty = training_capture_penalty(cfg)
-    cells = [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs() for v, r, m in paper_table1()]
+    cells = [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs() for v, r, m in training_cells(cfg)]
 
     def factory():
-        base = CellMixture(cells) if cfg.train.cells == "table1" else gym.make(cep.ENV_ID, **env_kwargs)
+        base = CellMixture(cells) if cells else gym.make(cep.ENV_ID, **env_kwargs)
         env = Monitor(base, info_keywords=("is_success", "captured", "timed_out"))
         return CapturePenalty(env, penalty) if penalty is not None else env
 
     venv = DummyVecEnv([factory] * cfg.train.n_envs)
     venv.seed(seed)
     return venv
+
+
+def training_cells(cfg: TrainRun) -> list[tuple[float, float, int]]:
+    """The (V', R', pursuers) cells ``train.cells`` draws from per episode; none for the run's own env."""
+    if cfg.train.cells == "default":
+        return []
+    return [cell for cell in paper_table1() if cfg.train.cells == "table1" or cell[0] == 1.0]
 
 
 def training_capture_penalty(cfg: TrainRun):

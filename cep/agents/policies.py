@@ -46,8 +46,8 @@ class PlannerPolicy:
 
 def deterministic_actions(model, obs: np.ndarray) -> np.ndarray:
     """``model.predict(obs, deterministic=True)[0]`` for a batch of observations of a SAC model, bit for bit, without
-    the Gaussian SB3 builds only to take its mode: tanh(mu) of the actor's features, unscaled to the action space.
-    It halves the network's share of an evaluation step."""
+    the Gaussian SB3 builds only to take its mode: tanh(mu) of the actor's features, unscaled to the action space
+    (~1.0 ms instead of ~1.7-2.4 ms for a batch of 64 with [256, 256] nets here)."""
     import torch
     from stable_baselines3.common.base_class import BaseAlgorithm
 

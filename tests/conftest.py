@@ -10,6 +10,18 @@ import cep
 ROOT = Path(__file__).resolve().parents[1]
 
 
+@pytest.fixture(scope="session", autouse=True)
+def temporary_files_inside_pytests_own_folder(tmp_path_factory):
+    """SB3 makes an (empty) SB3-<time> folder in the temporary directory for every model that learns without a
+    log folder; keep them in pytest's own, pruned, folder instead of the machine's /tmp."""
+    import tempfile
+
+    before = tempfile.tempdir
+    tempfile.tempdir = str(tmp_path_factory.mktemp("tempfile"))
+    yield
+    tempfile.tempdir = before
+
+
 @pytest.fixture(scope="session")
 def root() -> Path:
     """The repository root (commands run from there)."""

@@ -57,6 +57,24 @@ def cep(*args: str) -> list[str]:
     return [sys.executable, "-m", *args]
 
 
+def training_runs(args, work: Path) -> dict[tuple[str, int], Path]:
+    """(agent, training seed) -> the run folder it trains into."""
+    agents = ["sr2l"] + ([] if args.no_iac else ["iac"])
+    return {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
+
+
+def evaluated_policies(args, runs: dict) -> dict[tuple[str, int | None], list[str]]:
+    """(label, training seed) -> the evaluate arguments of that policy (seed None: PFM, which is not trained)."""
+    policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}
+    for seed in args.seeds:
+        sr2l_run = runs["sr2l", seed]
+        policies["sr2l", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=deployed"]
+        policies["sr2l_actor", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"]
+        if not args.no_iac:
+            policies["iac", seed] = ["agent=iac", f"model={runs['iac', seed]}"]
+    return policies
+
+
 def sweep_dir(work: Path, label: str, seed: int | None) -> Path:
     return work / "table1" / label / ("" if seed is None else f"seed{seed}")
 
@@ -97,7 +115,7 @@ def reproduction_steps(args, runs: dict, policies: dict, work: Path, report: Pat
     return steps
 
 
-def main(argv=None) -> None:
+def argument_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "reproduce", help="runs and sweeps")
     parser.add_argument("--report", type=Path, default=ROOT / "outputs" / "report", help="the report folder")
@@ -108,19 +126,15 @@ def main(argv=None) -> None:
     parser.add_argument("--sr2l-overrides", nargs="*", default=[], help="cep.train overrides for the SR2L runs only "
                         "(e.g. its scaffold's keys); end the list with --")
     parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for every training run")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv=None) -> None:
+    args = argument_parser().parse_args(argv)
     work, report = args.work.resolve(), args.report.resolve()
     report.mkdir(parents=True, exist_ok=True)
-    agents = ["sr2l"] + ([] if args.no_iac else ["iac"])
-    runs = {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
-    # label -> the evaluate arguments of its policy, per training seed (None: PFM, which is not trained)
-    policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}
-    for seed in args.seeds:
-        sr2l_run = runs["sr2l", seed]
-        policies["sr2l", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=deployed"]
-        policies["sr2l_actor", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"]
-        if not args.no_iac:
-            policies["iac", seed] = ["agent=iac", f"model={runs['iac', seed]}"]
+    runs = training_runs(args, work)
+    policies = evaluated_policies(args, runs)
     first = args.seeds[0]
     start = time.perf_counter()
     timing = {f"{name}_s": wall for name, wall in run_steps(reproduction_steps(args, runs, policies, work, report),

@@ -64,3 +64,29 @@ def test_bad_steps_are_refused_by_name(steps, jobs, message):
     with pytest.raises(ValueError, match=message):
         run_steps(steps, jobs, run)
     assert run.events == []
+
+
+def test_the_reproduction_sweeps_each_policy_after_its_own_training_only(root, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reproduce", root / "scripts" / "reproduce.py")
+    reproduce = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reproduce)
+    args = reproduce.argument_parser().parse_args(["--seeds", "0", "1", "--episodes", "7"])
+    runs = reproduce.training_runs(args, tmp_path)
+    steps = reproduce.reproduction_steps(args, runs, reproduce.evaluated_policies(args, runs), tmp_path, tmp_path)
+    needs = {step.name: step.after for step in steps}
+    assert needs == {
+        "train_sr2l_seed0": (), "train_iac_seed0": (), "train_sr2l_seed1": (), "train_iac_seed1": (),
+        "table1_sr2l_seed0": ("train_sr2l_seed0",), "table1_sr2l_seed1": ("train_sr2l_seed1",),
+        "table1_iac_seed0": ("train_iac_seed0",), "table1_iac_seed1": ("train_iac_seed1",),
+        "table1_sr2l_actor_seed0": ("train_sr2l_seed0",), "table1_sr2l_actor_seed1": ("train_sr2l_seed1",),
+        "table1_pfm": (), "generalisation_sr2l": ("train_sr2l_seed0",), "generalisation_pfm": (),
+        "episode_figures": ("train_sr2l_seed0",)}
+    # the slowest sweeps first among those ready at once; every sweep in one process, with the asked episodes
+    assert [s.name for s in steps if s.name.endswith("seed0") and s.name.startswith("table1")] == [
+        "table1_sr2l_seed0", "table1_iac_seed0", "table1_sr2l_actor_seed0"]
+    for step in steps:
+        if step.name.startswith(("table1", "generalisation")):
+            assert "hydra/launcher=basic" in step.command and "eval.episodes=7" in step.command
+    assert f"model={runs['iac', 1]}" in dict((s.name, s.command) for s in steps)["table1_iac_seed1"]

@@ -97,7 +97,8 @@ def reproduction_steps(args, runs: dict, policies: dict, work: Path, report: Pat
     (the basic launcher): the steps, not the cells, share the cores."""
     steps = [Step(f"train_{agent}_seed{seed}", cep(
         "cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false", *args.train_overrides,
-        *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}")) for (agent, seed), run in runs.items()]
+        *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}"))
+        for (agent, seed), run in runs.items()]
     sequential = ["hydra/launcher=basic", f"eval.episodes={args.episodes}"]
     slowest_first = ("sr2l", "iac", "sr2l_actor", "pfm")  # the deployed scaffold's estimates; IAC's longer episodes
     for (label, seed), chosen in sorted(policies.items(), key=lambda item: slowest_first.index(item[0][0])):

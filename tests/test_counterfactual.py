@@ -223,7 +223,8 @@ def test_bad_counterfactual_and_imitation_settings_are_refused_by_name(field, va
 
 def test_dagger_without_imitation_is_refused():
     # the actor would just act alone on some steps, and the labels it exists for would go nowhere
-    with pytest.raises(ParameterError, match=r"dagger=0.5: labels take-overs for the distillation: it needs imitate > 0"):
+    with pytest.raises(ParameterError,
+                       match=r"dagger=0.5: labels take-overs for the distillation: it needs imitate > 0"):
         Scaffold(dagger=0.5).check()
 
 

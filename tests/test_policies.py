@@ -7,8 +7,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 import cep
 from cep.agents.planner import PotentialField
-from cep.agents.policies import (ActorPolicy, DeployedSR2L, PlannerPolicy, deterministic_actions, load_policy, model_path,
-                                 saved_agent, trained_policy)
+from cep.agents.policies import (ActorPolicy, DeployedSR2L, PlannerPolicy, deterministic_actions, load_policy,
+                                 model_path, saved_agent, trained_policy)
 from cep.agents.sr2l import SR2L, Scaffold, percentage_difference
 from cep.sim.reward import predict_reward
 

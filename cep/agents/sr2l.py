@@ -399,7 +399,8 @@ class SR2L(SAC):
         return out
 
     def _excluded_save_params(self) -> list[str]:
-        return super()._excluded_save_params() + ["_choice", "_labels", "_stats_steps", "_stats_takeovers", "_stats_d_f",
+        return super()._excluded_save_params() + ["_choice", "_labels", "_stats_steps", "_stats_takeovers",
+                                                  "_stats_d_f",
                                                   "_inner_cache", "capture_penalty", "_pending", "_imitation_obs",
                                                   "counterfactual_seconds", "counterfactuals_stored",
                                                   "_imitation_actions", "_imitation_next", "_imitation_count"]

@@ -203,6 +203,28 @@ def test_dagger_executes_the_actor_yet_remembers_the_planner_where_it_would_have
                                                               for _, _, labels in steps]))
 
 
+def test_imitation_on_every_step_remembers_the_comparators_choice_for_each_env_and_step():
+    steps = []
+
+    class Recording(SR2L):
+        def _sample_action(self, *args, **kwargs):
+            obs = self._last_obs.copy()
+            action, buffer_action = super()._sample_action(*args, **kwargs)
+            steps.append((obs, self._labels))
+            return action, buffer_action
+
+    model = small_sr2l(Scaffold(imitate=1.0, imitate_on="every_step"), cls=Recording, learning_starts=10_000)
+    model.learn(total_timesteps=200)
+    assert model._imitation_count == 200 == len(steps)
+    takeovers = np.concatenate([labels.takeover for _, labels in steps])
+    assert 0 < takeovers.mean() < 1  # both the planner's and the actor's actions are copied
+    targets = np.concatenate([labels.executed for _, labels in steps])
+    np.testing.assert_array_equal(model._imitation_actions[:200], targets)
+    np.testing.assert_array_equal(targets[takeovers],
+                                  np.concatenate([labels.planner_action[labels.takeover] for _, labels in steps]))
+    np.testing.assert_array_equal(model._imitation_obs[:200], np.concatenate([obs for obs, _ in steps]))
+
+
 def test_without_imitation_nothing_is_remembered():
     model = small_sr2l(Scaffold())
     model.learn(total_timesteps=100)
@@ -215,10 +237,17 @@ def test_without_imitation_nothing_is_remembered():
     ("counterfactual_noise", 0.0, r"counterfactual_noise=0.0: must be a finite number in \(0, 2\]"),
     ("imitate", -1.0, r"imitate=-1.0: must be a finite number in \[0, 100\]"),
     ("dagger", 1.5, r"dagger=1.5: must be a finite number in \[0, 1\]"),
+    ("imitate_on", "all", r"imitate_on='all': must be one of takeovers, every_step"),
 ])
 def test_bad_counterfactual_and_imitation_settings_are_refused_by_name(field, value, message):
     with pytest.raises(ParameterError, match=message):
         Scaffold(**{field: value}).check()
+
+
+def test_imitation_target_without_imitation_is_refused():
+    with pytest.raises(ParameterError,
+                       match=r"imitate_on=.every_step.: chooses what the distillation copies: it needs imitate > 0"):
+        Scaffold(imitate_on="every_step").check()
 
 
 def test_dagger_without_imitation_is_refused():

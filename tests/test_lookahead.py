@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cep.agents.lookahead import predicted_return
+from cep.agents.lookahead import compare_with_planner, predicted_return
 from cep.agents.planner import PotentialField
 from cep.agents.sr2l import Scaffold, percentage_difference, scaffold_step
 from cep.sim.checks import ParameterError
@@ -29,6 +29,37 @@ def test_one_step_lookahead_is_the_one_step_estimate_on_random_play(make_env):
             if terminated or truncated:
                 break
     assert captures > 0  # both branches were exercised
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 5])
+def test_the_compiled_comparison_is_the_planner_and_the_estimator_call_by_call(horizon, make_env):
+    """compare_with_planner gives, bit for bit, planner.action, both predict_reward values and (H > 1) both
+    predicted_return values; at H = 1 the scores are the estimates, with no capture cost."""
+    env = make_env(n_pursuers=40, pursuer_max_speed=15.0).unwrapped
+    rng = np.random.default_rng(5)
+    captures = sensed = 0
+    for seed in range(40):
+        env.reset(seed=seed)
+        for _ in range(40):
+            actor = rng.uniform(-1, 1, 2).astype(np.float32)
+            a_p = PLANNER.action(env.sensed)
+            got = compare_with_planner(env.sensed, actor, PLANNER, env.boundary, env.reward_params, horizon, 7.0)
+            assert got.planner_action.dtype == np.float32
+            np.testing.assert_array_equal(got.planner_action, a_p)
+            r_r = predict_reward(env.sensed, actor, env.boundary, env.reward_params)
+            assert (got.r_r, got.r_p) == (r_r, predict_reward(env.sensed, a_p, env.boundary, env.reward_params))
+            if horizon == 1:
+                assert (got.score_r, got.score_p) == (got.r_r, got.r_p)
+            else:
+                assert (got.score_r, got.score_p) == tuple(
+                    predicted_return(env.sensed, a, PLANNER, env.boundary, env.reward_params, horizon, 7.0)
+                    for a in (actor, a_p))
+            captures += predict_step(env.sensed, actor, env.boundary, env.reward_params)[2]
+            sensed += len(env.sensed.pursuer_positions) > 0
+            _, _, terminated, truncated, _ = env.step(actor)
+            if terminated or truncated:
+                break
+    assert captures > 0 and sensed > 100  # predicted captures and sensed pursuers were exercised
 
 
 def test_without_pursuers_the_planner_loses_nothing_and_a_sideways_step_costs_one_step(make_env):

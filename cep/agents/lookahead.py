@@ -12,6 +12,8 @@ time-out. With ``H = 1`` it is the one-step estimate, less ``capture_cost`` wher
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -19,6 +21,16 @@ from cep.agents.planner import PotentialField, direction
 from cep.sim.geometry import Boundary
 from cep.sim.reward import predicted_transition, step_reward
 from cep.sim.types import RewardParams, Sensed
+
+
+class Comparison(NamedTuple):
+    """The scaffold's inputs for one env and step (:func:`compare_with_planner`)."""
+
+    planner_action: np.ndarray  # (2,) float32, PotentialField.action
+    r_r: float  # the actor action's one-step estimate (cep.sim.reward.predict_reward)
+    r_p: float  # the planner action's
+    score_r: float  # the actor action's predicted return over the horizon (predicted_return); r_r at horizon 1
+    score_p: float  # the planner action's
 
 
 def predicted_return(sensed: Sensed, action: np.ndarray, planner: PotentialField, boundary: Boundary,
@@ -33,25 +45,73 @@ def predicted_return(sensed: Sensed, action: np.ndarray, planner: PotentialField
                     float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
 
 
+def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner: PotentialField, boundary: Boundary,
+                         params: RewardParams, horizon: int, capture_cost: float) -> Comparison:
+    """The planner's action, both one-step estimates and (``horizon > 1``) both predicted returns in one compiled
+    call: the same numbers as ``planner.action``, ``predict_reward`` and :func:`predicted_return` one by one, which
+    cost SR2L's scaffold ~5 Python calls an env and step (a quarter of a deployed policy's evaluation time)."""
+    ax, ay, r_r, r_p, score_r, score_p = _compare(
+        float(sensed.t), float(params.t_max), np.asarray(sensed.evader_position, dtype=np.float64),
+        np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
+        np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64), float(sensed.boundary_distance),
+        np.asarray(sensed.nearest_boundary_point, dtype=np.float64), np.asarray(actor_action, dtype=np.float64),
+        int(horizon), float(planner.k_p), float(planner.k_b), params.evader_max_speed, params.evader_sensing_radius,
+        params.dt, params.capture_radius, params.sign, params.escape_bonus, params.capture_penalty,
+        float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
+    return Comparison(np.array((ax, ay), dtype=np.float32), r_r, r_p, score_r, score_p)
+
+
+@njit(cache=True)
+def _compare(t, t_max, evader, pursuers, velocities, boundary_distance, boundary_point, actor_action, horizon, k_p,
+             k_b, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost,
+             edge_starts, edge_vectors, inv_edge_sq):
+    ax, ay = direction(evader, pursuers, boundary_point, k_p, k_b)
+    ax, ay = np.float32(ax), np.float32(ay)  # the planner's action is float32 (the env's action space)
+    r_r, score_r = _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance,
+                                        np.ascontiguousarray(actor_action), horizon, k_p, k_b, evader_max_speed,
+                                        max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
+                                        capture_cost, edge_starts, edge_vectors, inv_edge_sq)
+    r_p, score_p = _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance,
+                                        np.array((np.float64(ax), np.float64(ay))), horizon, k_p, k_b,
+                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
+                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
+    if horizon <= 1:  # the paper's comparator: the one-step estimates themselves
+        score_r, score_p = r_r, r_p
+    return ax, ay, r_r, r_p, score_r, score_p
+
+
 @njit(cache=True)
 def _rollout(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b, evader_max_speed,
              max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost, edge_starts,
              edge_vectors, inv_edge_sq):
-    total = 0.0
-    for _ in range(horizon):
+    return _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b,
+                                evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
+                                capture_cost, edge_starts, edge_vectors, inv_edge_sq)[1]
+
+
+@njit(cache=True)
+def _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b,
+                         evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
+                         capture_cost, edge_starts, edge_vectors, inv_edge_sq):
+    """``action``'s one-step estimate (its first step's reward) and its predicted return over ``horizon`` steps."""
+    total, estimate = 0.0, 0.0
+    for step in range(horizon):
         r, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_transition(
             t + 1.0, t_max, evader, pursuers, velocities, boundary_distance, action, evader_max_speed, max_range, dt,
             capture_radius, edge_starts, edge_vectors, inv_edge_sq)
-        total += step_reward(r, escaped, captured, sign, escape_bonus, capture_penalty)
+        reward = step_reward(r, escaped, captured, sign, escape_bonus, capture_penalty)
+        if step == 0:
+            estimate = reward
+        total += reward
         if captured:
-            return total - capture_cost
+            return estimate, total - capture_cost
         t += 1.0
         if escaped or t >= t_max:
-            return total
+            return estimate, total
         boundary_distance = boundary_next
         dx, dy = pursuers[:, 0] - evader[0], pursuers[:, 1] - evader[1]
         sensed = np.sqrt(dx * dx + dy * dy) <= max_range
         pursuers, velocities = pursuers[sensed], velocities[sensed]
         ax, ay = direction(evader, pursuers, np.array((bx, by)), k_p, k_b)
         action = np.array((ax, ay))
-    return total
+    return estimate, total

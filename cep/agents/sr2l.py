@@ -23,17 +23,18 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 
 from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
                                        counterfactual_label)
-from cep.agents.lookahead import predicted_return
+from cep.agents.lookahead import compare_with_planner
 from cep.agents.planner import PotentialField
 from cep.sim import checks
 from cep.sim.env import ConfinementEscapeEnv
-from cep.sim.reward import predict_reward, predict_step
+from cep.sim.reward import predict_step
 
 STORE_ACTIONS = ("actor", "executed", "both")
 PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
 FADES = ("hard", "linear")
 REWARDS = ("estimate", "env")
+IMITATION_TARGETS = ("takeovers", "every_step")
 MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~16 us a step here: an estimate and a side transition)
 MAX_IMITATE = 100.0
 MAX_LOOKAHEAD = 100  # steps; a rollout costs ~10 us a call plus ~2-3 us a step here (two a step, under load)
@@ -72,6 +73,10 @@ class Scaffold:
     # which the actor's own action is executed although the comparator chose the planner's; the planner's action
     # is still remembered for the imitation there, so the memory covers states the actor alone reaches. 0: off
     dagger: float = 0.0
+    # what the distillation copies (beyond the paper): takeovers: the planner's action where it took over |
+    # every_step: the comparator's choice on every step, the actor's own (sampled) action where it won, so the
+    # actor is also pulled towards its samples that beat the planner
+    imitate_on: str = "takeovers"
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
     # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper).
     # 2 by default: every Table 1 cell at or above the paper on 3 of 3 seeds vs 23-24 cells with one (README)
@@ -101,6 +106,9 @@ class Scaffold:
         checks.number("dagger", self.dagger, low=0.0, high=1.0)
         checks.require(self.dagger == 0 or self.imitate > 0, "dagger", self.dagger,
                        "labels take-overs for the distillation: it needs imitate > 0")
+        checks.choice("imitate_on", self.imitate_on, IMITATION_TARGETS)
+        checks.require(self.imitate_on == "takeovers" or self.imitate > 0, "imitate_on", self.imitate_on,
+                       "chooses what the distillation copies: it needs imitate > 0")
         checks.integer("lookahead", self.lookahead, low=1, high=MAX_LOOKAHEAD)
         checks.number("lookahead_capture_cost", self.lookahead_capture_cost, low=0.0, high=MAX_CAPTURE_COST)
         checks.require(self.lookahead == 1 or self.comparator == "estimator", "lookahead", self.lookahead,
@@ -160,22 +168,15 @@ def scaffold_step(envs: Sequence[ConfinementEscapeEnv], actor_action: np.ndarray
     """
     n = len(envs)
     planner_action = np.empty_like(actor_action)
-    r_r, r_p = np.empty(n), np.empty(n)
+    r_r, r_p, score_r, score_p = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    # the comparator's horizon (1: the estimates themselves); the critic scores one step of its own below
+    horizon = scaffold.lookahead if scaffold.comparator == "estimator" else 1
     for i, env in enumerate(envs):
-        sensed = env.sensed
-        planner_action[i] = planner.action(sensed)
-        r_r[i] = predict_reward(sensed, actor_action[i], env.boundary, env.reward_params)
-        r_p[i] = predict_reward(sensed, planner_action[i], env.boundary, env.reward_params)
+        planner_action[i], r_r[i], r_p[i], score_r[i], score_p[i] = compare_with_planner(
+            env.sensed, actor_action[i], planner, env.boundary, env.reward_params, horizon,
+            scaffold.lookahead_capture_cost)
     if scaffold.comparator == "critic":
         score_r, score_p = critic_values(obs, actor_action, planner_action)
-    elif scaffold.lookahead > 1:
-        score_r, score_p = np.empty(n), np.empty(n)
-        for i, env in enumerate(envs):
-            for score, action in ((score_r, actor_action[i]), (score_p, planner_action[i])):
-                score[i] = predicted_return(env.sensed, action, planner, env.boundary, env.reward_params,
-                                            scaffold.lookahead, scaffold.lookahead_capture_cost)
-    else:
-        score_r, score_p = r_r, r_p
     eps, beta = scaffold.epsilon, scaffold.beta
     executed, takeover, d_f = actor_action.copy(), np.zeros(n, dtype=bool), np.empty(n)
     for i in range(n):
@@ -353,10 +354,12 @@ class SR2L(SAC):
 
     # -- distilling the scaffold (Scaffold.imitate) ---------------------------------------------------
     def _remember_takeovers(self, choice: ScaffoldChoice) -> None:
-        """A ring buffer of (state, planner action) where the planner took over."""
-        for i in np.flatnonzero(choice.takeover):
+        """A ring buffer of (state, planner action) where the planner took over, or of (state, the comparator's
+        choice) on every step (``imitate_on``)."""
+        every_step = self.scaffold.imitate_on == "every_step"
+        for i in range(len(choice.takeover)) if every_step else np.flatnonzero(choice.takeover):
             self._imitation_obs[self._imitation_next] = self._last_obs[i]
-            self._imitation_actions[self._imitation_next] = choice.planner_action[i]
+            self._imitation_actions[self._imitation_next] = choice.executed[i]
             self._imitation_next = (self._imitation_next + 1) % len(self._imitation_obs)
             self._imitation_count = min(self._imitation_count + 1, len(self._imitation_obs))
 

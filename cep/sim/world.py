@@ -49,6 +49,38 @@ def substeps_needed(max_speed: float, dt: float, pursuer_radius: float) -> int:
     return max(1, math.ceil(max_speed * dt / (TRAVEL_PER_SUBSTEP * pursuer_radius)))
 
 
+class _BodyBatch:
+    """``pymunk.batch.get_space_bodies`` / ``set_space_bodies`` for one field set and one buffer, with the C
+    arguments built once: pymunk builds them on every call (~5 of the ~9 us a call here, two calls an env step)."""
+
+    def __init__(self, space: pymunk.Space, fields: pbatch.BodyFields, buffer: pbatch.Buffer, width: int):
+        self._space, self._buffer, self._width = space._space, buffer, width
+        self._array = buffer._float_arr
+        self._data = _ffi.new("pmBatchedData *")
+        self._data.fields, self._data.floatArray, self._data.intArray = fields.value, buffer._float_arr, \
+            buffer._int_arr
+        self._getter = _ffi.addressof(_cp, "pmSpaceBodyGetIteratorFuncBatched")
+        self._setter = _ffi.addressof(_cp, "pmSpaceBodySetIteratorFuncBatched")
+        self._view, self._view_of = None, None
+
+    def write(self) -> None:
+        """Every body's fields from the buffer, in pymunk's body order (``set_space_bodies``)."""
+        n = self._array.num
+        self._array.num = 0  # the setter reads from the array's start, as pymunk's own call arranges
+        _cp.cpSpaceEachBody(self._space, self._setter, self._data)
+        self._array.num = n
+
+    def read(self) -> np.ndarray:
+        """Every body's fields, a fresh (bodies, width) array in pymunk's body order (``get_space_bodies``)."""
+        self._array.num = 0  # the getter appends: start from empty
+        _cp.cpSpaceEachBody(self._space, self._getter, self._data)
+        if self._view_of != self._array.arr or self._view.size != self._array.num:  # pymunk (re)allocated it
+            self._view_of = self._array.arr
+            self._view = np.frombuffer(_ffi.buffer(self._view_of, _ffi.sizeof("cpFloat") * self._array.num),
+                                       dtype=np.float64)
+        return self._view.reshape(-1, self._width).copy()
+
+
 class World:
     """The pymunk ``Space`` of an env: walls, ``n_pursuers`` pursuer bodies and the evader body.
 
@@ -86,6 +118,9 @@ class World:
         self.space = space
         self._cp_space = space._space
         self._query_info = _ffi.new("cpSegmentQueryInfo *")
+        # the filter as the C struct, built once (cffi would convert pymunk's tuple on every query, ~0.6 us)
+        self._query_filter_memory = _ffi.new("cpShapeFilter *", tuple(PURSUER_QUERY_FILTER))
+        self._query_filter = self._query_filter_memory[0]
 
         # Reads go through a buffer pymunk grows itself; writes through buffers that wrap our own arrays
         # (set once, edited in place). Sharing one buffer would let pymunk realloc memory that numpy owns.
@@ -99,6 +134,8 @@ class World:
         self._velocities = np.zeros((len(ids), 2))
         self._write_buffer = pbatch.Buffer()
         self._write_buffer.set_float_buf(self._velocities)
+        self._write_velocities = _BodyBatch(space, pbatch.BodyFields.VELOCITY, self._write_buffer, 2)
+        self._read_state = _BodyBatch(space, _PLACE, self._read_buffer, 4)
         self._placement = np.zeros((len(ids), 4))  # x, y, vx, vy in pymunk's body order
         self._place_buffer = pbatch.Buffer()
         self._place_buffer.set_float_buf(self._placement)
@@ -140,9 +177,7 @@ class World:
 
         pymunk carries a NaN on silently: the env checks them (:func:`cep.sim.env._sense`).
         """
-        self._read_buffer.clear()
-        pbatch.get_space_bodies(self.space, _PLACE, self._read_buffer)
-        rec = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 4).copy()
+        rec = self._read_state.read()
         p = rec[self._rows]
         return p[:, 0:2], p[:, 2:4], rec[self._evader_row, 0:2]
 
@@ -150,15 +185,17 @@ class World:
         """Set every body's velocity, then advance the space by ``dt`` (in ``substeps`` equal steps)."""
         self._velocities[self._rows] = pursuer_velocities
         self._velocities[self._evader_row] = evader_velocity  # an array or an (x, y) pair
-        pbatch.set_space_bodies(self.space, pbatch.BodyFields.VELOCITY, self._write_buffer)
+        self._write_velocities.write()
         for _ in range(self.substeps):  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do here
             _cp.cpSpaceStep(self._cp_space, self._sub_dt)
 
-    def first_pursuer_hit(self, start: tuple[float, float], end: tuple[float, float]) -> float:
-        """pymunk's segment query from ``start`` to ``end`` against pursuer shapes only: the fraction of the
-        segment before the first hit, 1.0 when nothing is hit (pymunk 7 queries would include sensors too)."""
-        hit = _cp.cpSpaceSegmentQueryFirst(self._cp_space, start, end, 0.0, PURSUER_QUERY_FILTER, self._query_info)
-        return self._query_info.alpha if hit != _ffi.NULL else 1.0
+    def first_pursuer_hits(self, start: tuple[float, float], ends: list) -> list[float]:
+        """pymunk's segment query from ``start`` to each of ``ends`` against pursuer shapes only: the fraction of
+        each segment before its first hit, 1.0 where nothing is hit (pymunk 7 queries would include sensors too).
+        One call for all of a LIDAR's rays: a Python call per ray cost more than the query (~2 of ~5 us)."""
+        query, space, info, null = _cp.cpSpaceSegmentQueryFirst, self._cp_space, self._query_info, _ffi.NULL
+        mask = self._query_filter
+        return [info.alpha if query(space, start, end, 0.0, mask, info) != null else 1.0 for end in ends]
 
 
 @njit(cache=True)

@@ -134,3 +134,27 @@ def test_a_deploy_value_the_run_cannot_take_is_refused_before_any_job(overrides,
 def test_deploy_needs_an_sr2l_run(tmp_path, compose):
     with pytest.raises(ConfigError, match="deploy.beta=5.0: changes the scaffold .* this policy is pfm"):
         evaluate(compose("agent=pfm", "deploy.beta=5", entry="evaluate"), tmp_path / "pfm")
+
+
+def test_a_sweep_composes_each_job_twice_not_three_times(tmp_path, monkeypatch):
+    """precheck composes and checks every job, the launcher composes it to run it; the basic sweeper's own
+    validation pass (a third composition of each) is skipped, and both cells are still evaluated."""
+    from hydra._internal.config_loader_impl import ConfigLoaderImpl
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    from cep.runs import evaluate as entry
+
+    composed = []
+    original = ConfigLoaderImpl.load_sweep_config
+
+    def counting(self, master_config, sweep_overrides):
+        composed.append(tuple(sweep_overrides))
+        return original(self, master_config, sweep_overrides)
+
+    monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", counting)
+    monkeypatch.setattr(BasicSweeper, "validate_batch_is_legal", BasicSweeper.validate_batch_is_legal)  # restored
+    monkeypatch.setattr(sys, "argv", ["cep.evaluate", "-m", "agent=pfm", "pursuers=10", "ratios=v1_r1,v2_r2",
+                                      "eval.episodes=2", "hydra/launcher=basic", f"hydra.sweep.dir={tmp_path}"])
+    entry.main()
+    assert len(list(tmp_path.glob("*/evaluation.json"))) == 2
+    assert len(composed) == 4 and len(set(composed)) == 2  # each of the two jobs twice

@@ -890,6 +890,15 @@ def precheck(config_name: str, overrides: Sequence[str], multirun: bool = False,
     return extra
 
 
+def _skip_the_sweepers_second_composition() -> None:
+    """Hydra's basic sweeper composes every job before launching it, to find a bad one early (~0.3 s a job here,
+    a Table 1 sweep's 25 cells ~8 s); :func:`precheck` has just composed and checked each job the same way
+    (``load_sweep_config``), so that pass would only repeat it. The launcher still composes each job to run it."""
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+
+    BasicSweeper.validate_batch_is_legal = lambda self, batch: None
+
+
 def hydra_entry(config_name: str, task: Callable[[Any, Any], Any], prepare: Prepare | None = None) -> None:
     """Run ``task(typed_config, hydra_config)`` under ``@hydra.main`` with ``cep/conf/<config_name>.yaml``.
 
@@ -909,6 +918,8 @@ def hydra_entry(config_name: str, task: Callable[[Any, Any], Any], prepare: Prep
             sys.argv += precheck(args.config_name or config_name, args.overrides, bool(args.multirun), prepare)
         except ConfigError as err:
             exit_with_config_error(err)
+        if args.multirun:
+            _skip_the_sweepers_second_composition()
 
     @hydra.main(config_path=f"pkg://{CONF_PACKAGE}", config_name=config_name, version_base="1.3")
     def main(cfg):

@@ -33,6 +33,7 @@ template: |
   agent.scaffold.lookahead=2         SR2L: the comparator's horizon in steps, in [1, 100] (1: the paper's)
   agent.scaffold.imitate=1           SR2L: weight of the actor's copy of the planner's take-overs (0: off)
   agent.scaffold.dagger=0            SR2L: fraction of training steps the actor acts where the planner would, in [0, 1]
+  agent.scaffold.imitate_on=takeovers  SR2L: what the actor copies: takeovers | every_step (the comparator's choice)
   agent.planner.k_b=10               the planner's pull to the boundary (k_p=1: its push from each pursuer), >= 0
   resume=<run folder>                continue a run from its newest complete checkpoint (only train.episodes may change)
 

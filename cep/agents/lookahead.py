@@ -8,6 +8,7 @@ those that leave the evader's range drop out, and none that it does not sense no
 rollout ends at a predicted escape, at a predicted capture (which costs ``capture_cost`` on top of
 the step's reward: without it a capture would end the regret and look attractive) or at the
 time-out. With ``H = 1`` it is the one-step estimate, less ``capture_cost`` where that predicts a capture.
+:func:`compare_with_planner` gives the scaffold all it compares for one env in one compiled call.
 """
 
 from __future__ import annotations

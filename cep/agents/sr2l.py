@@ -301,7 +301,7 @@ class SR2L(SAC):
         if self._pending is not None:
             self._store_counterfactuals(replay_buffer, new_obs, reward, dones, infos)
         if c is not None and self.scaffold.imitate:
-            self._remember_takeovers(self._labels)
+            self._remember_for_imitation(self._labels)
         if c is not None and self.scaffold.store_action == "both":
             # beyond the paper: the planner's action with its estimated reward r_p. Its next state is the one
             # actually reached, an approximation when the actor's action was executed; with the paper's
@@ -353,7 +353,7 @@ class SR2L(SAC):
         self.counterfactual_seconds += time.perf_counter() - start
 
     # -- distilling the scaffold (Scaffold.imitate) ---------------------------------------------------
-    def _remember_takeovers(self, choice: ScaffoldChoice) -> None:
+    def _remember_for_imitation(self, choice: ScaffoldChoice) -> None:
         """A ring buffer of (state, planner action) where the planner took over, or of (state, the comparator's
         choice) on every step (``imitate_on``)."""
         every_step = self.scaffold.imitate_on == "every_step"

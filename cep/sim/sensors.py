@@ -54,9 +54,9 @@ def cast_rays(world: World, origin: np.ndarray, directions: np.ndarray, max_rang
               cast: np.ndarray) -> np.ndarray:
     """z_k for every ray: pymunk's segment query along the rays in ``cast``, ``max_range`` elsewhere."""
     z = np.full(len(directions), float(max_range))
-    if len(cast):
-        start = (float(origin[0]), float(origin[1]))
-        ends = (origin + max_range * directions[cast]).tolist()  # the same doubles as per ray in Python
-        for k, fraction in zip(cast.tolist(), world.first_pursuer_hits(start, ends)):
-            z[k] = fraction * max_range
+    start = (float(origin[0]), float(origin[1]))
+    query = world.first_pursuer_hit
+    for k in cast:
+        z[k] = query(start, (start[0] + max_range * directions[k, 0], start[1] + max_range * directions[k, 1])) \
+            * max_range
     return z

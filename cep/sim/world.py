@@ -22,8 +22,8 @@ import numpy as np
 import pymunk
 import pymunk.batch as pbatch
 from numba import njit
-# pymunk's C API under its Python wrappers, for the two calls an env step makes most (the space step and the
-# LIDAR's segment query): the wrappers cost more than the C work here (~2 and ~4 us a call)
+# pymunk's C API under its Python wrappers, for the calls an env step makes most (the space step, the LIDAR's
+# segment query, the batch transfers of the bodies' state): the wrappers cost more than the C work here
 from pymunk._chipmunk import ffi as _ffi
 from pymunk._chipmunk import lib as _cp
 
@@ -51,7 +51,8 @@ def substeps_needed(max_speed: float, dt: float, pursuer_radius: float) -> int:
 
 class _BodyBatch:
     """``pymunk.batch.get_space_bodies`` / ``set_space_bodies`` for one field set and one buffer, with the C
-    arguments built once: pymunk builds them on every call (~5 of the ~9 us a call here, two calls an env step)."""
+    arguments built once: pymunk builds them on every call (~5 of the ~9 us a call here; two calls an env step, three a
+    reset)."""
 
     def __init__(self, space: pymunk.Space, fields: pbatch.BodyFields, buffer: pbatch.Buffer, width: int):
         self._space, self._buffer, self._width = space._space, buffer, width
@@ -139,6 +140,7 @@ class World:
         self._placement = np.zeros((len(ids), 4))  # x, y, vx, vy in pymunk's body order
         self._place_buffer = pbatch.Buffer()
         self._place_buffer.set_float_buf(self._placement)
+        self._place = _BodyBatch(space, _PLACE, self._place_buffer, 4)
         self._parked = np.column_stack([_PARKED + 10.0 * np.arange(len(ids)), np.full(len(ids), _PARKED),
                                         np.zeros(len(ids)), np.zeros(len(ids))])
 
@@ -156,7 +158,7 @@ class World:
         # 1. Park every body, at rest, far from the walls and drop every cached arbiter in one tiny step:
         #    pymunk warm-starts a contact from its cached impulses, which would carry one episode into the next.
         self._placement[:] = self._parked
-        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+        self._place.write()
         persistence = self.space.collision_persistence
         self.space.collision_persistence = 0
         self.space.step(1e-9)
@@ -166,11 +168,11 @@ class World:
         self._placement[self._rows, 0:2] = pursuer_positions
         self._placement[self._evader_row, 0:2] = evader_position
         self._placement[:, 2:4] = 0.0
-        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+        self._place.write()
         self.space.step(1e-9)
         # 3. The start velocities.
         self._placement[self._rows, 2:4] = pursuer_velocities
-        pbatch.set_space_bodies(self.space, _PLACE, self._place_buffer)
+        self._place.write()
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(pursuer positions (m, 2), pursuer velocities (m, 2), evader position (2,)), fresh arrays.
@@ -189,13 +191,11 @@ class World:
         for _ in range(self.substeps):  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do here
             _cp.cpSpaceStep(self._cp_space, self._sub_dt)
 
-    def first_pursuer_hits(self, start: tuple[float, float], ends: list) -> list[float]:
-        """pymunk's segment query from ``start`` to each of ``ends`` against pursuer shapes only: the fraction of
-        each segment before its first hit, 1.0 where nothing is hit (pymunk 7 queries would include sensors too).
-        One call for all of a LIDAR's rays: a Python call per ray cost more than the query (~2 of ~5 us)."""
-        query, space, info, null = _cp.cpSpaceSegmentQueryFirst, self._cp_space, self._query_info, _ffi.NULL
-        mask = self._query_filter
-        return [info.alpha if query(space, start, end, 0.0, mask, info) != null else 1.0 for end in ends]
+    def first_pursuer_hit(self, start: tuple[float, float], end: tuple[float, float]) -> float:
+        """pymunk's segment query from ``start`` to ``end`` against pursuer shapes only: the fraction of the
+        segment before the first hit, 1.0 when nothing is hit (pymunk 7 queries would include sensors too)."""
+        hit = _cp.cpSpaceSegmentQueryFirst(self._cp_space, start, end, 0.0, self._query_filter, self._query_info)
+        return self._query_info.alpha if hit != _ffi.NULL else 1.0
 
 
 @njit(cache=True)

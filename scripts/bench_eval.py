@@ -8,8 +8,9 @@ The cost of a Table 1 sweep per step played: ``cep.runs.episodes.run_episodes`` 
 the evaluation bank, for the planner and, given an SR2L run, its actor alone and its deployed policy (actor +
 scaffold). Warm: each (policy, cell) first plays 10 untimed episodes (numba compiles on a fresh install's first
 call). CPU time of this process (``time.process_time``), the best of ``--repeats`` and the median, with torch on
-one thread as in the sweeps. This script reports, it does not judge; the machine is shared, so compare numbers
-taken side by side (run it from two checkouts in turn).
+one thread as in the sweeps. This script reports, it does not judge. The machine is shared and its speed drifts
+within minutes (two checkouts timed in turn here differed by more than a code change): to compare code, time both
+ways interleaved in one process instead (``outputs/report/research/probes/ab_step_parts.py``).
 """
 
 from __future__ import annotations

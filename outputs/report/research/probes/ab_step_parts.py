@@ -5,8 +5,8 @@
 The machine's speed drifts by minutes, so two checkouts timed one after the other do not compare; here each part
 is timed both ways on the same state within microseconds, in alternating order, on the states of planner episodes
 (30 pursuers, the default cell; the deployed comparison with the default lookahead 2). The old ways are the code of
-c0f23f9: ``pymunk.batch.get_space_bodies`` / ``set_space_bodies`` per call, one Python call per LIDAR ray with the
-filter as pymunk's tuple, and the scaffold's five calls an env (``planner.action``, two ``predict_reward``, two
+c0f23f9: ``pymunk.batch.get_space_bodies`` / ``set_space_bodies`` per call, the LIDAR's query with the filter as
+pymunk's tuple (converted on every call; now a C struct built once), and the scaffold's five calls an env (``planner.action``, two ``predict_reward``, two
 ``predicted_return``). Both ways give the same numbers (asserted on every step). Prints JSON.
 """
 
@@ -79,7 +79,7 @@ def main(steps: int) -> None:
     rng = np.random.default_rng(0)
     env.reset(seed=1_000_000)
     for k in range(steps + 200):  # the first 200 steps warm both ways (numba, caches) untimed
-        cast = np.flatnonzero(rng.random(env.n_rays) < 0.1)  # ~7 rays, about what a policy's LIDAR casts near pursuers
+        cast = env._cast_out[:env.rays_cast].copy()  # the rays the env itself cast for this observation
         actor = rng.uniform(-1, 1, 2).astype(np.float32)
         world._velocities[:] = world._read_state.read()[:, 2:4]  # the writes put back what the bodies have: no-ops
         pairs = {

@@ -1,5 +1,5 @@
 """The training run's SB3 callback: per-episode records, TensorBoard scalars, a progress bar, evaluations of the
-actor alone, checkpoints, and the stop at the episode budget."""
+actor alone, the model selection's validations, checkpoints, and the stop at the episode budget."""
 
 from __future__ import annotations
 
@@ -15,6 +15,7 @@ from cep.agents.policies import trained_policy
 from cep.runs.config import TrainRun
 from cep.runs.evaluate import evaluate_policy
 from cep.runs.records import write_rows
+from cep.runs.selection import Selection
 
 #: the outcome rates logged to TensorBoard are over this many latest episodes
 RECENT = 20
@@ -30,12 +31,13 @@ class EpisodeLogger(BaseCallback):
     :param env_kwargs: the env the evaluations play in
     :param start_time: ``time.perf_counter()`` at the run's start, earlier segments included
     :param checkpoint: ``checkpoint(model)`` saves a checkpoint (called after SB3 stored the step)
+    :param selection: the model selection (``train.select_every``), or None
     """
 
     def __init__(self, cfg: TrainRun, run_dir: Path, rows: list[dict], evals: list[dict], env_kwargs: dict,
-                 start_time: float, checkpoint: Callable):
+                 start_time: float, checkpoint: Callable, selection: Selection | None = None):
         super().__init__()
-        self.cfg, self.run_dir, self.rows, self.evals = cfg, run_dir, rows, evals
+        self.cfg, self.run_dir, self.rows, self.evals, self.selection = cfg, run_dir, rows, evals, selection
         self.env_kwargs, self.start_time, self.checkpoint = env_kwargs, start_time, checkpoint
         self.bar, self.checkpoint_due = None, False
 
@@ -91,6 +93,8 @@ class EpisodeLogger(BaseCallback):
         train = self.cfg.train
         if train.eval_every and len(rows) % train.eval_every == 0:
             self.evaluate_actor()
+        if self.selection is not None and self.selection.due(len(rows)):
+            self.validate()
         if train.checkpoint_every and len(rows) % train.checkpoint_every == 0 and len(rows) < train.episodes:
             self.checkpoint_due = True
 
@@ -106,6 +110,13 @@ class EpisodeLogger(BaseCallback):
             self.logger.record(f"eval/{key}", summary[key])
         self.logger.dump(self.num_timesteps)
         write_rows(self.evals, self.run_dir / "evals.csv")
+
+    def validate(self) -> None:
+        """The model selection's validation of the actor alone now (its TensorBoard scalars too)."""
+        row = self.selection.validate(self.model, len(self.rows))
+        for key in ("escape_rate", "mean_reward_per_step"):
+            self.logger.record(f"select/{key}", row[key])
+        self.logger.dump(self.num_timesteps)
 
     def _on_training_end(self) -> None:
         if self.bar is not None:

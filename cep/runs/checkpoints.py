@@ -1,7 +1,8 @@
 """Checkpoints of a training run, each a complete set or absent: ``checkpoints/<num_timesteps>/``.
 
 A checkpoint holds ``model.zip``, ``replay_buffer.pkl``, ``episodes.csv``, ``evals.csv`` and
-``state.json``, and ``MANIFEST.json`` (each file's size and sha256). Every file is written into a
+``state.json`` (with ``train.select_every``, also the validations and the selected snapshot,
+:mod:`cep.runs.selection`), and ``MANIFEST.json`` (each file's size and sha256). Every file is written into a
 temporary folder, flushed to disk, the manifest written last, and the folder renamed into place; a
 checkpoint counts only when its manifest is complete and every file matches it, so a crash at any
 moment leaves either the new set or none of it. Resume reads the newest valid checkpoint, else the
@@ -16,10 +17,11 @@ import logging
 import os
 import shutil
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 from cep.runs.config import ConfigError
 from cep.runs.records import read_rows, write_rows
+from cep.runs.selection import SELECTED_MODEL, SELECTION_FILE
 
 log = logging.getLogger("cep.train")
 
@@ -27,6 +29,8 @@ CHECKPOINT_DIR = "checkpoints"
 MANIFEST = "MANIFEST.json"
 #: the files of a checkpoint, all named by its manifest
 FILES = ("model.zip", "replay_buffer.pkl", "episodes.csv", "evals.csv", "state.json")
+#: the files a checkpoint holds besides, where the run has them (a run choosing its model by validation)
+OPTIONAL_FILES = (SELECTION_FILE, SELECTED_MODEL)
 #: complete checkpoints kept: the newest and the one before it, to fall back on
 KEEP = 2
 FORMAT = 1
@@ -59,10 +63,11 @@ def _fsync(path: Path) -> None:
 
 
 def save_checkpoint(model, run_dir: Path, rows: list[dict], evals: Sequence[dict] = (),
-                    segments_wall_s: Sequence[float] = ()) -> Path:
+                    segments_wall_s: Sequence[float] = (), extra: Callable[[Path], None] | None = None) -> Path:
     """Write a checkpoint of ``model`` (with its replay buffer) and the run's progress; returns its folder.
 
-    ``segments_wall_s``: the training wall time of each segment of the run so far (a resume starts a segment).
+    ``segments_wall_s``: the training wall time of each segment of the run so far (a resume starts a segment);
+    ``extra(folder)`` writes some of :data:`OPTIONAL_FILES` into the checkpoint (the model selection's).
     """
     root = Path(run_dir) / CHECKPOINT_DIR
     root.mkdir(parents=True, exist_ok=True)
@@ -81,8 +86,10 @@ def save_checkpoint(model, run_dir: Path, rows: list[dict], evals: Sequence[dict
     state = {"episodes": len(rows), "num_timesteps": steps, "wall_s": round(sum(segments), 2),
              "segments_wall_s": segments}
     (tmp / "state.json").write_text(json.dumps(state))
+    if extra is not None:
+        extra(tmp)
     files = {}
-    for name in FILES:
+    for name in FILES + tuple(n for n in OPTIONAL_FILES if (tmp / n).is_file()):
         _fsync(tmp / name)
         files[name] = {"bytes": (tmp / name).stat().st_size, "sha256": _sha256(tmp / name)}
     manifest = {"format": FORMAT, "episodes": len(rows), "num_timesteps": steps, "files": files}
@@ -131,7 +138,8 @@ def verify(ckpt: Path) -> dict:
     except (OSError, ValueError) as err:
         raise BadCheckpoint(f"{MANIFEST} unreadable: {err}") from None
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT or \
-            not isinstance(manifest.get("files"), dict) or set(manifest["files"]) != set(FILES):
+            not isinstance(manifest.get("files"), dict) or \
+            not set(FILES) <= set(manifest["files"]) <= set(FILES + OPTIONAL_FILES):
         raise BadCheckpoint(f"{MANIFEST} is not a complete manifest of {', '.join(FILES)}")
     for name, entry in manifest["files"].items():
         path = ckpt / name

@@ -52,6 +52,8 @@ SEED_MAX = 2**32 - 1
 MEMORY_FRACTION = 0.5
 #: a hidden layer's width and the number of hidden layers: 8 layers of 4096 (SAC's five nets) hold ~2.7 GB
 MAX_NET_WIDTH, MAX_NET_DEPTH = 4096, 8
+#: the episodes of a Table 1 cell (conf/experiment/table1.yaml): the model selection keeps clear of that many
+TABLE1_EPISODES = 1000
 #: gradient steps per update: 1000 at 64x64 nets take ~1 s of every env step
 MAX_GRADIENT_STEPS = 1000
 #: env steps between updates: 10^5 steps are ~300 default episodes without learning
@@ -399,6 +401,14 @@ class TrainConfig:
     # default: the run's own env | table1: a Table 1 cell (pursuers, V', R') per episode | table1_v1: one of its 10
     # cells with V' = 1 (R' 1 or 2, 10-50 pursuers), where pursuers are as fast as the evader
     cells: str = "default"
+    # the run's model chosen by validation (cep.runs.selection): every N episodes the actor alone plays
+    # select_episodes seeds of the bank select_seed + k in each of select_cells' cells; the best snapshot becomes
+    # model.zip (the last stays as model_last.zip). 0: the last snapshot is the model
+    select_every: int = 0
+    select_episodes: int = 20  # episodes a cell of each validation, in [1, 1e7]
+    select_cells: str = "training"  # training (train.cells' cells) | default (the run's env) | table1 | table1_v1
+    # the validation's seed bank: the tuning bank (README, Deviations: k_b), disjoint from the evaluation's
+    select_seed: int = 2_000_000
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
@@ -409,6 +419,10 @@ class TrainConfig:
         checks.require(isinstance(self.progress_bar, bool), "train.progress_bar", self.progress_bar,
                        "must be true or false")
         checks.choice("train.cells", self.cells, TRAIN_CELLS)
+        checks.integer("train.select_every", self.select_every, low=0)
+        checks.integer("train.select_episodes", self.select_episodes, low=1, high=MAX_EPISODES)
+        checks.choice("train.select_cells", self.select_cells, ("training",) + TRAIN_CELLS)
+        checks.integer("train.select_seed", self.select_seed, low=0, high=SEED_MAX - self.select_episodes + 1)
         if self.capture_penalty != "horizon":
             try:
                 checks.number("train.capture_penalty", float(self.capture_penalty), low=0.0, high=MAX_REWARD_TERM)
@@ -543,7 +557,9 @@ class TrainRun(Config):
     resume: Optional[str] = None  # a run folder to continue (its config and checkpoint); only train.episodes may change
 
     def _sections(self) -> list:
-        return [self.train, _SeedBank(self.eval.seed, self.train.eval_episodes if self.train.eval_every else 1)]
+        return [self.train, _SeedBank(self.eval.seed, self.train.eval_episodes if self.train.eval_every else 1),
+                _SelectionBank(self.train.select_seed, self.train.select_episodes if self.train.select_every else 0,
+                               self.eval.seed, max(self.eval.episodes, TABLE1_EPISODES))]
 
     def ignored(self, key: str) -> str | None:
         if self.agent.name == "pfm" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
@@ -561,6 +577,24 @@ class _SeedBank:
     def check(self) -> None:
         checks.require(self.seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.seed,
                        f"the seed bank eval.seed + k, k < train.eval_episodes={self.episodes}, must stay <= {SEED_MAX}")
+
+
+@dataclass
+class _SelectionBank:
+    """The model selection's seeds must not be those the run is judged on: the evaluation's bank, at least as long
+    as a Table 1 cell's."""
+
+    seed: int
+    episodes: int
+    eval_seed: int
+    eval_episodes: int
+
+    def check(self) -> None:
+        disjoint = self.seed + self.episodes <= self.eval_seed or self.seed >= self.eval_seed + self.eval_episodes
+        checks.require(self.episodes == 0 or disjoint, "train.select_seed", self.seed,
+                       f"the validation's seeds train.select_seed + k, k < train.select_episodes={self.episodes}, must "
+                       f"not overlap the evaluation's eval.seed + k, k < {self.eval_episodes} "
+                       f"(eval.seed = {self.eval_seed}): a model chosen on its test episodes would be judged on them")
 
 
 @dataclass

@@ -11,7 +11,9 @@ A run folder holds ``config.yaml``, ``model.zip``, ``checkpoints/`` (the last tw
 checkpoints, :mod:`cep.runs.checkpoints`), ``tb/`` (TensorBoard), ``episodes.csv``,
 ``training_curve.png``, ``train.log`` (a resumed run appends to it) and ``metrics.json`` (the
 final evaluation on the fixed seed bank, :func:`cep.runs.evaluate.evaluate_policy`'s schema,
-plus the training record; ``train.wall_s`` is the total over the run's segments).
+plus the training record; ``train.wall_s`` is the total over the run's segments). With
+``train.select_every``, ``model.zip`` is the snapshot chosen by validation, ``model_last.zip`` the last
+and ``selection.csv`` the validations (:mod:`cep.runs.selection`).
 ``train(cfg, run_dir)`` is the library entry point; ``main`` is the thin Hydra layer.
 """
 
@@ -38,6 +40,7 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
+from cep.runs.selection import Selection
 from cep.runs.paper import paper_table1
 from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
 
@@ -156,6 +159,7 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     if resuming:
         ckpt, state = latest_checkpoint(run_dir)  # the newest complete one; a ConfigError when none is
         rows, evals = load_progress(ckpt)
+        selection = Selection.restore(cfg, run_dir, ckpt) if cfg.train.select_every else None
         # a resumed env cannot replay the interrupted episode's exact future; it starts afresh
         venv = make_vec_env(cfg, env_kwargs, cfg.seed + 7919 * (len(rows) + 1))
         extra = {"capture_penalty": training_capture_penalty(cfg)} if cfg.agent.name == "sr2l" else {}
@@ -166,6 +170,7 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
                  ckpt.name)
     else:
         rows, evals, earlier = [], [], []
+        selection = Selection(cfg, run_dir) if cfg.train.select_every else None
         model = build_model(cfg, make_vec_env(cfg, env_kwargs, cfg.seed), run_dir)
     start = time.perf_counter()
 
@@ -174,10 +179,11 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
         return [*earlier, round(time.perf_counter() - start, 2)]
 
     def checkpoint(m) -> Path:
-        return save_checkpoint(m, run_dir, rows, evals, segments())
+        return save_checkpoint(m, run_dir, rows, evals, segments(), selection and selection.save_into)
 
     prior_steps = int(model.num_timesteps)
-    callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - sum(earlier), checkpoint=checkpoint)
+    callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - sum(earlier), checkpoint=checkpoint,
+                             selection=selection)
     remaining = cfg.train.episodes - len(rows)
     if remaining > 0:
         try:
@@ -188,6 +194,8 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
             checkpoint(model)
             raise Interrupted(f"interrupted after {len(rows)} episodes; checkpoint saved. "
                               f"Continue with: python -m cep.train resume={run_dir}") from None
+    if selection is not None and not selection.validated(len(rows)):  # the last snapshot is a candidate too
+        selection.validate(model, len(rows))
     wall = time.perf_counter() - start
     model.save(run_dir / "model.tmp.zip")
     os.replace(run_dir / "model.tmp.zip", run_dir / "model.zip")
@@ -199,6 +207,11 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
             "resumed": resuming}
     if getattr(model, "counterfactuals_stored", 0):  # what counterfactual reflection cost (this segment)
         info["counterfactual_us_per_step"] = round(1e6 * model.counterfactual_seconds / max(steps, 1), 1)
+    if selection is not None:
+        selection.finish()
+        info["selected"] = {k: selection.best[k] for k in ("episode", "num_timesteps", "escape_rate",
+                                                          "mean_reward_per_step")}
+        model = model_class(cfg).load(run_dir / "model.zip", device=cfg.device)
     return model, rows, info
 
 

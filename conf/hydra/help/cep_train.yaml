@@ -24,6 +24,7 @@ template: |
   train.checkpoint_every=25          episodes between checkpoints (0: only at the end)
   train.eval_every=0                 episodes between evaluations of the actor alone (evals.csv)
   train.cells=default                the run's own env | table1: a Table 1 cell per episode | table1_v1: its V' = 1 cells
+  train.select_every=0               episodes between validations of the actor alone; the best becomes model.zip (0: the last)
   eval.episodes=200 eval.seed=1000000  the final evaluation on the paired seed bank eval.seed + k
   env.n_rays=72 env.t_max=300 env.dt=0.1  LIDAR rays in [1, 3600], steps per episode, seconds per step
   agent.sac.buffer_size=100000       replay buffer (must fit in half the machine's memory); batch_size <= it

@@ -40,8 +40,8 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
-from cep.runs.selection import Selection
 from cep.runs.paper import paper_table1
+from cep.runs.selection import Selection
 from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
 
 log = logging.getLogger("cep.train")

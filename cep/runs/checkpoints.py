@@ -1,8 +1,8 @@
 """Checkpoints of a training run, each a complete set or absent: ``checkpoints/<num_timesteps>/``.
 
-A checkpoint holds ``model.zip``, ``replay_buffer.pkl``, ``episodes.csv``, ``evals.csv`` and
-``state.json`` (with ``train.select_every``, also the validations and the selected snapshot,
-:mod:`cep.runs.selection`), and ``MANIFEST.json`` (each file's size and sha256). Every file is written into a
+A checkpoint holds ``model.zip``, ``replay_buffer.pkl``, ``episodes.csv``, ``evals.csv``,
+``state.json`` (with ``train.select_every`` also ``selection.csv`` and ``model_selected.zip``,
+:mod:`cep.runs.selection`) and ``MANIFEST.json`` (each file's size and sha256). Every file is written into a
 temporary folder, flushed to disk, the manifest written last, and the folder renamed into place; a
 checkpoint counts only when its manifest is complete and every file matches it, so a crash at any
 moment leaves either the new set or none of it. Resume reads the newest valid checkpoint, else the

@@ -10,6 +10,7 @@ from cep.agents.policies import load_policy
 from cep.runs.checkpoints import FILES, MANIFEST, latest_checkpoint, verify
 from cep.runs.config import ConfigError
 from cep.runs.episodes import run_episodes, seed_bank
+from cep.runs.evaluate import evaluate_policy
 from cep.runs.records import read_rows
 from cep.runs.selection import LAST_MODEL, SELECTED_MODEL, SELECTION_FILE, Selection, selection_cells
 from cep.runs.train import train
@@ -69,9 +70,11 @@ def test_model_zip_is_the_best_validated_snapshot_and_its_score_replays(runs, sm
     assert _score(root / "chosen" / LAST_MODEL, cfg) == pytest.approx(
         (rows[-1]["escape_rate"], rows[-1]["mean_reward_per_step"]), abs=1e-12)
     assert not (root / "chosen" / SELECTED_MODEL).exists()  # renamed to model.zip
-    # the final evaluation is the selected model's
-    again = train(cfg, root / "chosen")  # finished: read back, not retrained
-    assert again["model"].endswith("model.zip") and again["train"]["selected"] == chosen["train"]["selected"]
+    # the final evaluation (metrics.json) is the selected model's, an earlier snapshot than the last here
+    assert first_best["episode"] < rows[-1]["episode"]
+    final, _ = evaluate_policy(load_policy(root / "chosen" / "model.zip", cfg.eval.policy), cfg, cfg.env_kwargs())
+    last, _ = evaluate_policy(load_policy(root / "chosen" / LAST_MODEL, cfg.eval.policy), cfg, cfg.env_kwargs())
+    assert chosen["metrics"] == final["metrics"] != last["metrics"]
 
 
 def test_checkpoints_carry_the_selection_and_a_resume_continues_it(tmp_path, smoke):

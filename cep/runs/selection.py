@@ -16,11 +16,10 @@ import shutil
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from cep.agents.policies import trained_policy
 from cep.runs.config import TrainRun
 from cep.runs.episodes import run_episodes, seed_bank
+from cep.runs.evaluate import summarise
 from cep.runs.paper import paper_table1
 from cep.runs.records import read_rows, write_rows
 
@@ -68,11 +67,10 @@ class Selection:
     def validate(self, model, episodes: int) -> dict:
         """Play the actor alone on every cell's seed bank; keep the model when it scores best so far."""
         policy = trained_policy(model, "actor")
-        played = [e for kwargs in self.cells
-                  for e in run_episodes(kwargs, policy, self.seeds, self.cfg.eval.batch)]
+        summary = summarise([e for kwargs in self.cells
+                             for e in run_episodes(kwargs, policy, self.seeds, self.cfg.eval.batch)])
         row = {"episode": episodes, "num_timesteps": int(model.num_timesteps),
-               "escape_rate": float(np.mean([e.escaped for e in played])),
-               "mean_reward_per_step": float(np.mean([e.reward_per_step for e in played]))}
+               **{key: summary[key] for key in ("escape_rate", "mean_reward_per_step")}}
         best = self.best
         row["selected"] = best is None or _score(row) > _score(best)
         if row["selected"]:

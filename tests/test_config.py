@@ -68,6 +68,7 @@ def test_the_default_sr2l_is_distilled_and_the_paper_experiment_restores_algorit
     assert (default.env.observation, default.agent.scaffold.imitate, default.agent.sac.net_arch,
             default.agent.scaffold.lookahead, default.train.episodes) == ("channels", 1.0, [256, 256], 2, 100)
     assert default.env.observation_size == 2 * 72 + 1 and paper.env.observation_size == 72
+    assert compose("env.observation=motion").env.observation_size == 3 * 72 + 1
     assert (paper.env.observation, paper.agent.scaffold.imitate, paper.agent.sac.net_arch,
             paper.agent.scaffold.lookahead) == ("state", 0.0, [64, 64], 1)
     paper.env.observation, paper.agent.scaffold.imitate, paper.agent.sac.net_arch, paper.agent.scaffold.lookahead = (

@@ -116,7 +116,7 @@ def test_wrong_action_shape_and_step_order():
     (dict(n_rays=0), r"n_rays=0: must be an integer in \[1, 3600\]"),
     (dict(t_max=0), "t_max=0"),
     (dict(ray_frame="body"), "ray_frame='body': must be one of world, heading"),
-    (dict(observation="sum"), "observation='sum': must be one of state, channels"),
+    (dict(observation="sum"), "observation='sum': must be one of state, channels, motion"),
     (dict(reward_sign=2), "reward_sign=2"),
     (dict(lidar_weight=0.0, boundary_weight=0.0), r"lidar_weight \+ boundary_weight=0.0: must be > 0"),
     (dict(lidar_weight=-1.0), "lidar_weight=-1.0: must be a finite number >= 0"),
@@ -267,6 +267,26 @@ def test_channels_observation_holds_the_two_sensors_and_the_time_factor_unsummed
     assert obs_c[16] == np.float32((1 - 3 / 300) / 2)
     np.testing.assert_array_equal(inner.evader_position, state.unwrapped.evader_position)
     np.testing.assert_allclose(obs_s, obs_c[16] * (obs_c[:8] + obs_c[8:16]) / 2, atol=1e-6)
+
+
+def test_motion_observation_is_the_channels_then_the_previous_steps_lidar(make_env, still_pursuer):
+    # env.observation=motion (beyond the paper): (D_l, D_b, t_f, previous D_l); at reset the previous D_l is its own
+    start = {"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0)]}
+    motion, channels = make_env(n_rays=8, observation="motion"), make_env(n_rays=8, observation="channels")
+    obs_m, _ = motion.reset(seed=0, options=start)
+    obs_c, _ = channels.reset(seed=0, options=start)
+    assert obs_m.shape == (25,) and motion.observation_space.shape == (25,)
+    np.testing.assert_array_equal(obs_m[:17], obs_c)
+    np.testing.assert_array_equal(obs_m[17:], obs_c[:8])
+    for step in range(3):  # north at 15 m/s: after the first 1.5 m, ray 0 (east, y = 1.5) passes the 1 m pursuer
+        previous = obs_m[:8].copy()
+        obs_m, *_ = motion.step(np.array([0.0, 1.0], dtype=np.float32))
+        obs_c, *_ = channels.step(np.array([0.0, 1.0], dtype=np.float32))
+        np.testing.assert_array_equal(obs_m[:17], obs_c)
+        np.testing.assert_array_equal(obs_m[17:], previous)
+        assert motion.observation_space.contains(obs_m)
+        if step == 0:  # the echo gone from ray 0, and still in the previous step's
+            assert obs_m[0] == 1.0 and obs_m[17] == pytest.approx(9.0 / 15.0)
 
 
 SLIT = [(-100, -100), (100, -100), (100, 100), (0.25, 100), (0.25, 40), (-0.25, 40), (-0.25, 100), (-100, 100)]

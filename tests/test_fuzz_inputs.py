@@ -83,6 +83,7 @@ GOOD = {
     "env.start_center": _pair(-5, 5),
     "env.start_size": _float(1, 30),
     "env.ray_frame": st.sampled_from(["world", "heading"]),
+    "env.observation": st.sampled_from(["state", "channels", "motion"]),
     "env.reward_sign": st.sampled_from(["-1", "1", "-1.0"]),
     "env.escape_bonus": _float(0, 10),
     "env.capture_penalty": _float(0, 10),

@@ -133,6 +133,8 @@ def test_the_replay_buffer_bound_follows_the_observation_size():
     big = "agent.sac.buffer_size=1000000000000 agent.scaffold.imitate="
     state, channels = bound(big + "0 env.observation=state"), bound(big + "0")
     assert abs(state * 149 - channels * 295) <= 295
+    motion = bound(big + "0 env.observation=motion")  # (2 * 217 + 5) * 4 bytes
+    assert abs(motion * 439 - channels * 295) <= 439
     # SR2L's memory of take-overs to imitate (the default) counts as half a buffer more
     assert abs(bound(big + "1") * 1.5 - channels) <= 2
 

@@ -208,7 +208,7 @@ class EnvConfig:
     ray_frame: str = "world"  # world | heading
     # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b) (the env's own default);
     # channels (the default here, beyond the paper): D_l, D_b and t_f side by side (README, Deviations: a copy of the
-    # planner from the sum loses 12-16 points)
+    # planner from the sum loses 12-16 points); motion (beyond the paper): the channels and the previous step's D_l
     observation: str = "channels"
     reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
     escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)
@@ -235,8 +235,9 @@ class EnvConfig:
 
     @property
     def observation_size(self) -> int:
-        """The observation's length: N_s values of Eq. (state), or D_l, D_b (N_s each) and t_f."""
-        return self.n_rays if self.observation == "state" else 2 * self.n_rays + 1
+        """The observation's length: N_s values of Eq. (state); D_l, D_b (N_s each) and t_f; and (motion) the
+        previous D_l."""
+        return {"state": self.n_rays, "channels": 2 * self.n_rays + 1}.get(self.observation, 3 * self.n_rays + 1)
 
 
 def transition_bytes(obs_size: int) -> int:
@@ -263,8 +264,8 @@ def batch_bytes(obs_size: int, batch_size: int, net_arch: Sequence[int]) -> int:
 class SACConfig:
     """stable-baselines3 SAC hyperparameters (shared by IAC and SR2L), checked here so SB3's assertions never fire.
 
-    Memory: the replay buffer (buffer_size * (2 * obs_size + 5) * 4 bytes; obs_size: env.n_rays, or 2 * env.n_rays + 1
-    with env.observation=channels), a batch and the networks must fit in
+    Memory: the replay buffer (buffer_size * (2 * obs_size + 5) * 4 bytes; obs_size: env.n_rays, 2 * env.n_rays + 1
+    with env.observation=channels, 3 * env.n_rays + 1 with motion), a batch and the networks must fit in
     half the machine's memory together; checked before anything is allocated.
     """
 

@@ -21,8 +21,10 @@ from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_veloci
 
 RAY_FRAMES = ("world", "heading")
 #: ``state``: Eq. (state), the two sensors summed per ray (the paper); ``channels`` (beyond the paper): D_l, D_b
-#: and t_f side by side, so a pursuer's echo cannot be mistaken for a near wall
-OBSERVATIONS = ("state", "channels")
+#: and t_f side by side, so a pursuer's echo cannot be mistaken for a near wall; ``motion`` (beyond the paper): the
+#: channels and the previous step's D_l, so that a single observation shows which way the echoes move (the
+#: scaffold's comparator sees the pursuers' velocities; one LIDAR frame does not)
+OBSERVATIONS = ("state", "channels", "motion")
 #: limits where there is no natural one, so that nothing large is allocated or run by mistake: a step costs
 #: ~1 us of physics per pursuer per substep and ~4 us per LIDAR ray cast; 1000 pursuers fill rect200 every 6 m
 MAX_PURSUERS = 1000
@@ -58,7 +60,9 @@ class ConfinementEscapeEnv(gym.Env):
 
     ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state): ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``.
     With ``observation="channels"`` (beyond the paper) ``Box(0, k_s, (2 n_rays + 1,), float32)``, the terms
-    unsummed: ``(D_l,1..N, D_b,1..N, t_f)`` (``t_f <= 1/2``; W_l and W_b do not enter).
+    unsummed: ``(D_l,1..N, D_b,1..N, t_f)`` (``t_f <= 1/2``; W_l and W_b do not enter). With
+    ``observation="motion"`` (beyond the paper) ``Box(0, k_s, (3 n_rays + 1,), float32)``: the channels, then the
+    previous step's ``D_l,1..N`` (at reset, the first step's own).
 
     | term | meaning |
     | --- | --- |
@@ -171,8 +175,10 @@ class ConfinementEscapeEnv(gym.Env):
         if observation == "state":
             self.observation_space = spaces.Box(0.0, self.k_s / 2, shape=(self.n_rays,), dtype=np.float32)
         else:
-            high = np.append(np.full(2 * self.n_rays, self.k_s), 0.5).astype(np.float32)
-            self.observation_space = spaces.Box(0.0, high, dtype=np.float32)
+            high = np.append(np.full(2 * self.n_rays, self.k_s), 0.5)
+            if observation == "motion":
+                high = np.append(high, np.full(self.n_rays, self.k_s))
+            self.observation_space = spaces.Box(0.0, high.astype(np.float32), dtype=np.float32)
         self.boundary = Boundary(self.arena.edges, ray_directions(self.n_rays))
         self.world = World(self.arena.edges, self.n_pursuers, self.pursuer_radius, self.dt)
         self._done = True  # until the first reset
@@ -219,7 +225,7 @@ class ConfinementEscapeEnv(gym.Env):
         self.t = 0
         self._done = False
         self.evader_path = [self._evader_pos]
-        obs = self._observe()
+        obs = self._observe(first=True)
         return obs, self._info(escaped=False, captured=False, timed_out=False)
 
     def step(self, action):
@@ -259,8 +265,9 @@ class ConfinementEscapeEnv(gym.Env):
         self._pursuer_dist, self._sensed_out = np.zeros(m), np.zeros(m, dtype=np.intp)
 
     # -- sensing -------------------------------------------------------------------------------
-    def _observe(self) -> np.ndarray:
-        """Eq. (state) at the current step; also records what the evader senses (for reward, planner)."""
+    def _observe(self, first: bool = False) -> np.ndarray:
+        """Eq. (state) at the current step (``first``: an episode's first); also records what the evader senses
+        (for reward, planner)."""
         e, b = self._evader_pos, self.boundary
         if self.ray_frame == "heading":
             self._ray_dirs = ray_directions(self.n_rays, self.evader_heading)
@@ -275,11 +282,20 @@ class ConfinementEscapeEnv(gym.Env):
         self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
                               d_b, self._nearest_boundary)
+        n = self.n_rays
         if self.observation == "channels":
-            obs = np.empty(2 * self.n_rays + 1, dtype=np.float32)
+            obs = np.empty(2 * n + 1, dtype=np.float32)
             channel_observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius,
                                 self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max), obs,
                                 self._d_l, self._d_b)
+            return obs
+        if self.observation == "motion":
+            obs = np.empty(3 * n + 1, dtype=np.float32)
+            previous = None if first else self._d_l.astype(np.float32)  # before channel_observation overwrites it
+            channel_observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius,
+                                self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max), obs,
+                                self._d_l, self._d_b)
+            obs[2 * n + 1:] = obs[:n] if previous is None else previous
             return obs
         obs = np.empty(self.n_rays, dtype=np.float32)
         observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius, self.max_boundary_distance,

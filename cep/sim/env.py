@@ -282,20 +282,15 @@ class ConfinementEscapeEnv(gym.Env):
         self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
                               d_b, self._nearest_boundary)
-        n = self.n_rays
-        if self.observation == "channels":
-            obs = np.empty(2 * n + 1, dtype=np.float32)
+        if self.observation != "state":
+            n, motion = self.n_rays, self.observation == "motion"
+            previous = self._d_l.astype(np.float32) if motion and not first else None  # before it is overwritten
+            obs = np.empty(3 * n + 1 if motion else 2 * n + 1, dtype=np.float32)
             channel_observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius,
-                                self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max), obs,
-                                self._d_l, self._d_b)
-            return obs
-        if self.observation == "motion":
-            obs = np.empty(3 * n + 1, dtype=np.float32)
-            previous = None if first else self._d_l.astype(np.float32)  # before channel_observation overwrites it
-            channel_observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius,
-                                self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max), obs,
-                                self._d_l, self._d_b)
-            obs[2 * n + 1:] = obs[:n] if previous is None else previous
+                                self.max_boundary_distance, self.k_s, float(self.t), float(self.t_max),
+                                obs[:2 * n + 1], self._d_l, self._d_b)
+            if motion:
+                obs[2 * n + 1:] = obs[:n] if previous is None else previous
             return obs
         obs = np.empty(self.n_rays, dtype=np.float32)
         observation(self._lidar, self._boundary_ranges, self.evader_sensing_radius, self.max_boundary_distance,

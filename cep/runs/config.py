@@ -237,7 +237,8 @@ class EnvConfig:
     def observation_size(self) -> int:
         """The observation's length: N_s values of Eq. (state); D_l, D_b (N_s each) and t_f; and (motion) the
         previous D_l."""
-        return {"state": self.n_rays, "channels": 2 * self.n_rays + 1}.get(self.observation, 3 * self.n_rays + 1)
+        values_per_ray = {"state": 1, "channels": 2, "motion": 3}[self.observation]  # checked in check()
+        return values_per_ray * self.n_rays + (0 if self.observation == "state" else 1)  # + t_f
 
 
 def transition_bytes(obs_size: int) -> int:

@@ -41,6 +41,10 @@ from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "pfm")
 TRAIN_CELLS = ("default", "table1", "table1_v1")
+#: the distillation's limits (train.distil_*): enough for any use measured (4 rounds of 500 episodes, 10 epochs), not
+#: a run of days by a typo
+MAX_DISTIL_ROUNDS, MAX_DISTIL_EPISODES, MAX_DISTIL_EPOCHS = 100, 100_000, 1000
+DISTIL_LOSSES = ("mse", "direction")
 #: the Hydra configs: the package ``cep.conf`` (the repository's ``conf/``; inside a wheel, ``cep/conf/``)
 CONF_PACKAGE = "cep.conf"
 CONF_DIR = Path(cep.conf.__file__).resolve().parent
@@ -411,6 +415,16 @@ class TrainConfig:
     select_cells: str = "training"  # training (train.cells' cells) | default (the run's env) | table1 | table1_v1
     # the validation's seed bank: the tuning bank (README, Deviations: k_b), disjoint from the evaluation's
     select_seed: int = 2_000_000
+    # after training, DAgger rounds that copy the run's deployed policy (actor + scaffold) into its actor
+    # (cep.runs.distil, beyond the paper); 0: none. Each round plays distil_episodes episodes of train.cells' cells
+    # (round 0 the deployed policy, later rounds the actor alone) on the seed bank distil_seed + k
+    distil_rounds: int = 0  # in [0, 100]
+    distil_episodes: int = 500  # episodes a round, in [1, 1e5]
+    distil_epochs: int = 10  # passes over all labels so far after each round, in [1, 1000]
+    distil_lr: float = 1e-4  # Adam's step size for the actor's fit, in (0, 1]
+    # the fit's loss (cep.runs.distil.action_loss): mse | direction (the unit directions' and the speeds' errors)
+    distil_loss: str = "mse"
+    distil_seed: int = 4_000_000  # disjoint from the evaluation's and the validation's banks
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
@@ -425,6 +439,13 @@ class TrainConfig:
         checks.integer("train.select_episodes", self.select_episodes, low=1, high=MAX_EPISODES)
         checks.choice("train.select_cells", self.select_cells, ("training",) + TRAIN_CELLS)
         checks.integer("train.select_seed", self.select_seed, low=0, high=SEED_MAX - self.select_episodes + 1)
+        checks.integer("train.distil_rounds", self.distil_rounds, low=0, high=MAX_DISTIL_ROUNDS)
+        checks.integer("train.distil_episodes", self.distil_episodes, low=1, high=MAX_DISTIL_EPISODES)
+        checks.integer("train.distil_epochs", self.distil_epochs, low=1, high=MAX_DISTIL_EPOCHS)
+        checks.number("train.distil_lr", self.distil_lr, low=0.0, high=1.0, low_open=True)
+        checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
+        checks.integer("train.distil_seed", self.distil_seed, low=0,
+                       high=SEED_MAX - self.distil_rounds * self.distil_episodes + 1)
         if self.capture_penalty != "horizon":
             try:
                 checks.number("train.capture_penalty", float(self.capture_penalty), low=0.0, high=MAX_REWARD_TERM)
@@ -559,9 +580,17 @@ class TrainRun(Config):
     resume: Optional[str] = None  # a run folder to continue (its config and checkpoint); only train.episodes may change
 
     def _sections(self) -> list:
+        judged = (self.eval.seed, max(self.eval.episodes, TABLE1_EPISODES))
         return [self.train, _SeedBank(self.eval.seed, self.train.eval_episodes if self.train.eval_every else 1),
-                _SelectionBank(self.train.select_seed, self.train.select_episodes if self.train.select_every else 0,
-                               self.eval.seed, max(self.eval.episodes, TABLE1_EPISODES))]
+                _DisjointBank("train.select_seed", self.train.select_seed,
+                              self.train.select_episodes if self.train.select_every else 0, *judged,
+                              "the validation's seeds train.select_seed + k, k < train.select_episodes",
+                              "a model chosen on its test episodes would be judged on them"),
+                _DisjointBank("train.distil_seed", self.train.distil_seed,
+                              self.train.distil_rounds * self.train.distil_episodes, *judged,
+                              "the distillation's seeds train.distil_seed + k, k < train.distil_rounds * "
+                              "train.distil_episodes", "an actor fitted on its test episodes would be judged on them"),
+                _DistilNeedsScaffold(self.train.distil_rounds, self.agent.name)]
 
     def ignored(self, key: str) -> str | None:
         if self.agent.name == "pfm" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
@@ -582,21 +611,36 @@ class _SeedBank:
 
 
 @dataclass
-class _SelectionBank:
-    """The model selection's seeds must not be those the run is judged on: the evaluation's bank, at least as long
-    as a Table 1 cell's."""
+class _DisjointBank:
+    """A seed bank of training (``key``'s) must not hold the seeds the run is judged on: the evaluation's bank, at
+    least as long as a Table 1 cell's."""
 
+    key: str
     seed: int
     episodes: int
     eval_seed: int
     eval_episodes: int
+    bank: str  # the bank, in words
+    why: str
 
     def check(self) -> None:
         disjoint = self.seed + self.episodes <= self.eval_seed or self.seed >= self.eval_seed + self.eval_episodes
-        checks.require(self.episodes == 0 or disjoint, "train.select_seed", self.seed,
-                       f"the validation's seeds train.select_seed + k, k < train.select_episodes={self.episodes}, must "
-                       f"not overlap the evaluation's eval.seed + k, k < {self.eval_episodes} "
-                       f"(eval.seed = {self.eval_seed}): a model chosen on its test episodes would be judged on them")
+        checks.require(self.episodes == 0 or disjoint, self.key, self.seed,
+                       f"{self.bank}={self.episodes}, must not overlap the evaluation's eval.seed + k, "
+                       f"k < {self.eval_episodes} (eval.seed = {self.eval_seed}): {self.why}")
+
+
+@dataclass
+class _DistilNeedsScaffold:
+    """The distillation copies the deployed SR2L policy (actor + scaffold): IAC has no scaffold to copy."""
+
+    rounds: int
+    agent: str
+
+    def check(self) -> None:
+        checks.require(self.rounds == 0 or self.agent == "sr2l", "train.distil_rounds", self.rounds,
+                       f"must be 0 for agent={self.agent}: the distillation copies SR2L's deployed policy (actor + "
+                       "scaffold) into its actor")
 
 
 @dataclass

@@ -13,14 +13,13 @@ from __future__ import annotations
 
 import os
 import shutil
-from dataclasses import replace
 from pathlib import Path
 
 from cep.agents.policies import trained_policy
 from cep.runs.config import TrainRun
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.evaluate import summarise
-from cep.runs.paper import paper_table1
+from cep.runs.paper import cells_env_kwargs
 from cep.runs.records import read_rows, write_rows
 
 #: in the run folder: the best snapshot so far; at the end the last one (model.zip becomes the selected one)
@@ -33,10 +32,7 @@ def selection_cells(cfg: TrainRun) -> list[dict]:
     """The env keywords of the cells the selection plays: ``train.select_cells`` (``training``: those of
     ``train.cells``), the run's own env for ``default``."""
     which = cfg.train.cells if cfg.train.select_cells == "training" else cfg.train.select_cells
-    if which == "default":
-        return [cfg.env_kwargs()]
-    return [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs()
-            for v, r, m in paper_table1() if which == "table1" or v == 1.0]
+    return cells_env_kwargs(cfg, which)
 
 
 class Selection:

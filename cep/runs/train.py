@@ -40,11 +40,15 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import write_json
-from cep.runs.paper import paper_table1
+from cep.runs.paper import table1_cells
 from cep.runs.selection import Selection
 from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
 
 log = logging.getLogger("cep.train")
+
+
+#: in the run folder with train.distil_rounds: the model as SAC trained it (model.zip is then the distilled one)
+BEFORE_DISTIL = "model_before_distil.zip"
 
 
 class Interrupted(Exception):
@@ -72,9 +76,7 @@ def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
 
 def training_cells(cfg: TrainRun) -> list[tuple[float, float, int]]:
     """The (V', R', pursuers) cells ``train.cells`` draws from per episode; none for the run's own env."""
-    if cfg.train.cells == "default":
-        return []
-    return [cell for cell in paper_table1() if cfg.train.cells == "table1" or cell[0] == 1.0]
+    return table1_cells(cfg.train.cells)
 
 
 def training_capture_penalty(cfg: TrainRun):
@@ -212,7 +214,24 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
         info["selected"] = {k: selection.best[k] for k in ("episode", "num_timesteps", "escape_rate",
                                                           "mean_reward_per_step")}
         model = model_class(cfg).load(run_dir / "model.zip", device=cfg.device)
+    if cfg.train.distil_rounds:
+        info["distil"] = _distil(model, cfg, run_dir)
     return model, rows, info
+
+
+def _distil(model, cfg: TrainRun, run_dir: Path) -> dict:
+    """The trained model's deployed policy copied into its actor (train.distil_rounds); the model as trained stays
+    as ``model_before_distil.zip``, the teacher."""
+    from cep.runs.distil import distil_deployed
+
+    os.replace(run_dir / "model.zip", run_dir / BEFORE_DISTIL)
+    teacher = model_class(cfg).load(run_dir / BEFORE_DISTIL, device=cfg.device)
+    info = distil_deployed(model, teacher, cfg)
+    model.save(run_dir / "model.tmp.zip")
+    os.replace(run_dir / "model.tmp.zip", run_dir / "model.zip")
+    log.info("distilled the deployed policy into the actor: %d rounds, %d labelled states, mse %.4f (%.0f s)",
+             info["rounds"], info["states"], info["mse"], info["wall_s"])
+    return info
 
 
 def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]:

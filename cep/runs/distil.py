@@ -1,0 +1,110 @@
+"""The deployed policy copied into the actor after training (``train.distil_rounds``, beyond the paper): DAgger.
+
+SR2L deployed (the actor's action, the planner's where the comparator prefers it) escapes at least as often as PFM in
+every Table 1 cell; its actor alone does not (README, The actor alone). After SAC training the run's deployed policy
+becomes a fixed teacher (a frozen copy of the trained model). Round 0 plays the teacher, each later round the actor
+alone (deterministic), and every visited state is labelled with the teacher's action there, so the labels cover the
+states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's deterministic action
+tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`), Adam, ``train.distil_epochs`` passes in batches of
+``agent.sac.batch_size``. The episodes play the training cells (``train.cells``) on a seed bank of their own
+(``train.distil_seed + k``), each episode's cell drawn with the run's seed. Only the actor's mean changes: its
+log-std, the critics, the scaffold and the replay buffer stay as trained.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cep.agents.policies import DeployedSR2L, deterministic_actions
+from cep.runs.config import TrainRun
+from cep.runs.episodes import run_episodes, seed_bank
+from cep.runs.paper import cells_env_kwargs
+
+
+class Labeller:
+    """A policy for :func:`run_episodes` that plays the teacher or the student and records, for every state it is
+    asked about, the observation and the teacher's action there."""
+
+    label = "distil"
+
+    def __init__(self, teacher: DeployedSR2L, student, play_teacher: bool):
+        self.teacher, self.student, self.play_teacher = teacher, student, play_teacher
+        self.observations: list[np.ndarray] = []
+        self.labels: list[np.ndarray] = []
+
+    def act(self, obs, envs):
+        label, _ = self.teacher.act(obs, envs)
+        self.observations.append(obs.copy())
+        self.labels.append(label)
+        return (label if self.play_teacher else deterministic_actions(self.student, obs)), None
+
+
+def actor_mean(actor, obs):
+    """tanh(mu(s)), the SB3 SAC actor's deterministic action in [-1, 1] (with gradients)."""
+    import torch
+
+    return torch.tanh(actor.mu(actor.latent_pi(actor.extract_features(obs, actor.features_extractor))))
+
+
+def action_loss(pred, target, kind: str):
+    """Per state, how far the actor's action ``pred`` is from the teacher's ``target`` (both in [-1, 1]^2).
+
+    ``mse``: the squared error. ``direction``: the squared error of the unit directions plus that of the speeds
+    (the norms clipped to 1, as the env clips the velocity command, Eqs. (3-4)); where the labels of similar states
+    point different ways the squared error's best fit is their mean, a shorter vector, so a slower evader than
+    either label, while this one keeps the speed."""
+    import torch
+
+    if kind == "mse":
+        return ((pred - target) ** 2).sum(1)
+    pred_norm, target_norm = pred.norm(dim=1, keepdim=True), target.norm(dim=1, keepdim=True)
+    direction = pred / pred_norm.clamp_min(1e-6) - target / target_norm.clamp_min(1e-6)
+    speed = torch.clamp(pred_norm, max=1.0) - torch.clamp(target_norm, max=1.0)
+    return (direction ** 2).sum(1) + (speed ** 2).sum(1)
+
+
+def distil_deployed(student, teacher, cfg: TrainRun) -> dict:
+    """Fit ``student``'s actor (an SR2L model, changed in place) to ``teacher``'s deployed policy over
+    ``cfg.train.distil_rounds`` DAgger rounds; returns what it did: the labelled states and the fit's mean squared
+    error (summed over the action's two components) in all, and per round before and after its fit; wall time."""
+    import torch
+
+    start, train = time.perf_counter(), cfg.train
+    actor, policy = student.policy.actor, student.policy
+    cells = cells_env_kwargs(cfg, train.cells)
+    draw = np.random.default_rng(cfg.seed)  # each episode's cell
+    batches = torch.Generator().manual_seed(cfg.seed)  # the fit's batches
+    optimizer = torch.optim.Adam([*actor.latent_pi.parameters(), *actor.mu.parameters()], lr=train.distil_lr)
+    observations, labels, next_seed, rounds = [], [], train.distil_seed, []
+
+    def fit_error(x, y) -> float:
+        with torch.no_grad():
+            return float(((actor_mean(actor, x) - y) ** 2).sum(1).mean())
+
+    for round_ in range(train.distil_rounds):
+        labeller = Labeller(DeployedSR2L(teacher), student, play_teacher=round_ == 0)
+        drawn = draw.integers(0, len(cells), train.distil_episodes)
+        for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
+            n = int((drawn == c).sum())
+            if n:
+                run_episodes(env_kwargs, labeller, seed_bank(next_seed, n), cfg.eval.batch)
+                next_seed += n
+        observations += labeller.observations
+        labels += labeller.labels
+        x = torch.as_tensor(np.concatenate(observations), device=student.device)
+        y = torch.as_tensor(policy.scale_action(np.concatenate(labels)), dtype=torch.float32, device=student.device)
+        before = fit_error(x, y)
+        for _ in range(train.distil_epochs):
+            order = torch.randperm(len(x), generator=batches).to(student.device)
+            for first in range(0, len(x), cfg.agent.sac.batch_size):
+                idx = order[first:first + cfg.agent.sac.batch_size]
+                loss = action_loss(actor_mean(actor, x[idx]), y[idx], train.distil_loss).mean()
+                optimizer.zero_grad()
+                loss.backward()
+                optimizer.step()
+        rounds.append({"states": len(x), "mse_before": round(before, 6), "mse": round(fit_error(x, y), 6)})
+    return {"rounds": train.distil_rounds, "states": rounds[-1]["states"] if rounds else 0,
+            "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds,
+            "wall_s": round(time.perf_counter() - start, 2)}

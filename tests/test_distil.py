@@ -1,0 +1,155 @@
+"""The deployed policy copied into the actor after training (train.distil_rounds): the labeller's DAgger roles, a fit
+that moves only the actor's mean towards the teacher, same-seed equality, the run folder's two models, refusals."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import cep
+from cep.agents.policies import DeployedSR2L, deterministic_actions, load_policy
+from cep.agents.sr2l import SR2L
+from cep.runs.config import ConfigError
+from cep.runs.distil import Labeller, action_loss, distil_deployed
+from cep.runs.train import BEFORE_DISTIL, build_model, make_vec_env, train
+
+DISTIL = ("train.distil_rounds=2", "train.distil_episodes=3", "train.distil_epochs=20", "train.distil_lr=1e-3")
+
+
+def _model(cfg, seed, folder):
+    """An untrained SR2L model of ``cfg`` (its own init seed), saved to and loaded from ``folder``."""
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
+    model.set_random_seed(seed)
+    model.policy.actor.mu.reset_parameters()  # another actor than the default init of seed 0
+    model.save(folder / f"model{seed}.zip")
+    return SR2L.load(folder / f"model{seed}.zip", device="cpu")
+
+
+def _state(module):
+    return {k: v.clone() for k, v in module.state_dict().items()}
+
+
+def _same(a, b):
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_the_labeller_plays_the_teacher_or_the_student_and_labels_with_the_teacher(smoke, tmp_path):
+    cfg = smoke("pursuers=10")
+    teacher, student = _model(cfg, 1, tmp_path), _model(cfg, 2, tmp_path)
+    envs = [gym.make(cep.ENV_ID, **cfg.env_kwargs()) for _ in range(3)]
+    obs = np.stack([env.reset(seed=10 + i)[0] for i, env in enumerate(envs)])
+    sims = [env.unwrapped for env in envs]
+    deployed, _ = DeployedSR2L(teacher).act(obs, sims)
+    for play_teacher in (True, False):
+        labeller = Labeller(DeployedSR2L(teacher), student, play_teacher)
+        played, _ = labeller.act(obs, sims)
+        expected = deployed if play_teacher else deterministic_actions(student, obs)
+        np.testing.assert_array_equal(played, expected)
+        np.testing.assert_array_equal(labeller.labels[0], deployed)
+        np.testing.assert_array_equal(labeller.observations[0], obs)
+    assert not np.array_equal(deterministic_actions(student, obs), deployed)  # the two roles differ here
+
+
+def test_the_fit_moves_only_the_actors_mean_towards_the_teacher_and_repeats_per_seed(smoke, tmp_path):
+    cfg = smoke("pursuers=10", *DISTIL)
+    teacher = _model(cfg, 1, tmp_path)
+    teacher_before = _state(teacher.policy)
+    students = [_model(cfg, 2, tmp_path) for _ in range(2)]
+    untouched = _state(students[0].critic), students[0].policy.actor.log_std.state_dict()
+    mean_before = _state(students[0].policy.actor.mu)
+    infos = [distil_deployed(student, teacher, cfg) for student in students]
+    first = infos[0]["per_round"]
+    assert infos[0]["rounds"] == 2 and len(first) == 2 and first[0]["states"] < first[1]["states"]
+    assert infos[0]["states"] == first[1]["states"] and infos[0]["mse"] == first[1]["mse"]
+    assert all(r["mse"] < r["mse_before"] for r in first)  # each round's fit brings the actor nearer its labels
+    assert _same(_state(students[0].policy), _state(students[1].policy))  # same seed, same actor, bit for bit
+    assert [r for i in infos for r in i["per_round"]] == first * 2
+    assert _same(_state(students[0].critic), untouched[0])
+    assert _same(students[0].policy.actor.log_std.state_dict(), untouched[1])
+    assert not _same(_state(students[0].policy.actor.mu), mean_before)
+    assert _same(_state(teacher.policy), teacher_before)  # the teacher stays as trained
+
+
+def test_a_distilled_run_keeps_the_trained_model_beside_the_distilled_one(smoke, tmp_path):
+    plain = train(smoke("train.episodes=2"), tmp_path / "plain")
+    distilled = train(smoke("train.episodes=2", *DISTIL), tmp_path / "distilled")
+    assert "distil" not in plain["train"]
+    info = distilled["train"]["distil"]
+    assert info["rounds"] == 2 and info["states"] > 0 and info["wall_s"] >= 0
+    assert plain["train"]["num_timesteps"] == distilled["train"]["num_timesteps"]
+
+    def actor(path):
+        return load_policy(path, "actor").model.policy.actor.state_dict()
+    assert _same(actor(tmp_path / "plain" / "model.zip"), actor(tmp_path / "distilled" / BEFORE_DISTIL))
+    assert not _same(actor(tmp_path / "distilled" / "model.zip"), actor(tmp_path / "distilled" / BEFORE_DISTIL))
+    assert distilled["policy"] == plain["policy"] == "sr2l"  # the final evaluation: the distilled run deployed
+
+
+def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away():
+    # two labels at full speed, east and north: the squared error's best single action is their mean (0.5, 0.5),
+    # at 0.71 of full speed; the direction loss prefers the unit vector between them
+    labels = torch.tensor([[1.0, 0.0], [0.0, 1.0]])
+    mean, unit = torch.tensor([[0.5, 0.5]] * 2), torch.tensor([[2 ** -0.5, 2 ** -0.5]] * 2)
+    assert action_loss(mean, labels, "mse").tolist() == [0.5, 0.5]
+    assert action_loss(unit, labels, "mse").mean().item() == pytest.approx(2 - 2 ** 0.5)  # 0.586: worse
+    assert action_loss(unit, labels, "direction").mean().item() == pytest.approx(2 - 2 ** 0.5)  # directions only
+    assert action_loss(mean, labels, "direction").mean().item() == pytest.approx(2 - 2 ** 0.5 + (1 - 2 ** -0.5) ** 2)
+    # the speed is compared clipped to 1, as the env clips the command: (1, 1) reads as full speed north-east
+    assert action_loss(torch.tensor([[1.0, 1.0]]), torch.tensor([[2 ** -0.5, 2 ** -0.5]]), "direction").item() \
+        == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (("train.distil_rounds=-1",), r"train.distil_rounds=-1: must be an integer in \[0, 100\]"),
+    (("train.distil_rounds=101",), r"train.distil_rounds=101"),
+    (("train.distil_episodes=0",), r"train.distil_episodes=0"),
+    (("train.distil_epochs=0",), r"train.distil_epochs=0"),
+    (("train.distil_lr=0",), r"train.distil_lr=0.0: must be a finite number in \(0, 1\]"),
+    (("train.distil_lr=2",), r"train.distil_lr=2"),
+    (("train.distil_loss=l1",), r"train.distil_loss='l1': must be one of mse, direction"),
+    (("agent=iac", "train.distil_rounds=1"), r"train.distil_rounds=1: must be 0 for agent=iac"),
+    (("train.distil_rounds=1", "train.distil_seed=999800"),  # 999,800 + 500 episodes reach the eval bank's 1,000,000
+     r"train.distil_seed=999800: the distillation's seeds .* must not overlap the evaluation's eval.seed \+ k"),
+    (("train.distil_rounds=2", "train.distil_episodes=10", "train.distil_seed=4294967280"),
+     r"train.distil_seed=4294967280: must be an integer in \[0, 4294967276\]"),
+])
+def test_bad_distillation_values_are_refused_by_name(smoke, overrides, message):
+    # seeds just below the evaluation bank are fine: 999,500 + 500 episodes end at 999,999
+    assert smoke("train.distil_rounds=1", "train.distil_seed=999500").train.distil_seed == 999_500
+    with pytest.raises(ConfigError, match=message):
+        smoke(*overrides)
+
+
+def _script(root):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("distil_script", root / "scripts" / "distil.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_script_distils_a_finished_run_into_a_new_folder(root, smoke, run_folder, tmp_path):
+    from cep.runs.config import load_run_config
+
+    script = _script(root)
+    run = run_folder(smoke("pursuers=10"), tmp_path / "run")
+    script.distil_run(run, tmp_path / "out", ["train.distil_rounds=2", "train.distil_episodes=3"])
+    cfg = load_run_config(tmp_path / "out")
+    assert (cfg.train.distil_rounds, cfg.train.distil_episodes, cfg.train.distil_epochs) == (2, 3, 10)
+    assert (tmp_path / "out" / BEFORE_DISTIL).read_bytes() == (run / "model.zip").read_bytes()
+    teacher, student = (SR2L.load(run / "model.zip", device="cpu") for _ in range(2))
+    info = distil_deployed(student, teacher, cfg)  # in-process, the same config: the same actor
+    saved = SR2L.load(tmp_path / "out" / "model.zip", device="cpu")
+    assert _same(_state(saved.policy), _state(student.policy))
+    assert (tmp_path / "out" / "distil.json").read_text().count(str(info["states"])) >= 1
+    with pytest.raises(ConfigError, match="out=.*exists already"):
+        script.distil_run(run, tmp_path / "out", [])
+    with pytest.raises(ConfigError, match="overrides='train.episodes=3': must be KEY=VALUE"):
+        script.distil_run(run, tmp_path / "other", ["train.episodes=3"])
+    with pytest.raises(ConfigError, match="train.distil_lr='x': must be a number"):
+        script.distil_run(run, tmp_path / "other", ["train.distil_lr=x"])
+    iac = run_folder(smoke("agent=iac"), tmp_path / "iac")
+    with pytest.raises(ConfigError, match="train.distil_rounds=4: must be 0 for agent=iac"):
+        script.distil_run(iac, tmp_path / "other", [])
+    assert not (tmp_path / "other").exists()  # nothing written for a refused call

@@ -70,7 +70,7 @@ def test_the_fit_moves_only_the_actors_mean_towards_the_teacher_and_repeats_per_
     assert _same(_state(teacher.policy), teacher_before)  # the teacher stays as trained
 
 
-def test_a_distilled_run_keeps_the_trained_model_beside_the_distilled_one(smoke, tmp_path):
+def test_a_distilled_run_keeps_the_trained_model_beside_the_distilled_one(root, smoke, tmp_path):
     plain = train(smoke("train.episodes=2"), tmp_path / "plain")
     distilled = train(smoke("train.episodes=2", *DISTIL), tmp_path / "distilled")
     assert "distil" not in plain["train"]
@@ -83,6 +83,9 @@ def test_a_distilled_run_keeps_the_trained_model_beside_the_distilled_one(smoke,
     assert _same(actor(tmp_path / "plain" / "model.zip"), actor(tmp_path / "distilled" / BEFORE_DISTIL))
     assert not _same(actor(tmp_path / "distilled" / "model.zip"), actor(tmp_path / "distilled" / BEFORE_DISTIL))
     assert distilled["policy"] == plain["policy"] == "sr2l"  # the final evaluation: the distilled run deployed
+    # scripts/distil.py on the plain run makes the same actor as the distillation at the end of training
+    _script(root).distil_run(tmp_path / "plain", tmp_path / "afterwards", list(DISTIL))
+    assert _same(actor(tmp_path / "afterwards" / "model.zip"), actor(tmp_path / "distilled" / "model.zip"))
 
 
 def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away():

@@ -5,10 +5,10 @@ every Table 1 cell; its actor alone does not (README, The actor alone). After SA
 becomes a fixed teacher (a frozen copy of the trained model). Round 0 plays the teacher, each later round the actor
 alone (deterministic), and every visited state is labelled with the teacher's action there, so the labels cover the
 states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's deterministic action
-tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`), Adam, ``train.distil_epochs`` passes in batches of
-``agent.sac.batch_size``. The episodes play the training cells (``train.cells``) on a seed bank of their own
-(``train.distil_seed + k``), each episode's cell drawn with the run's seed. Only the actor's mean changes: its
-log-std, the critics, the scaffold and the replay buffer stay as trained.
+tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`; Adam,
+``train.distil_epochs`` passes in batches of ``agent.sac.batch_size``). The episodes play the training cells
+(``train.cells``) on a seed bank of their own (``train.distil_seed + k``), each episode's cell drawn with the run's
+seed. Only the actor's mean changes: its log-std, the critics, the scaffold and the replay buffer stay as trained.
 """
 
 from __future__ import annotations

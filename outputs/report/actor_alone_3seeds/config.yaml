@@ -44,7 +44,7 @@ agent:
     imitate: 1.0
     dagger: 0.0
     imitate_on: every_step
-    lookahead: 4
+    lookahead: 2
     lookahead_capture_cost: 10.0
   planner:
     k_p: 1.0

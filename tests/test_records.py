@@ -1,6 +1,8 @@
 import json
 
-from cep.runs.records import read_rows, write_json, write_rows
+import pytest
+
+from cep.runs.records import read_rows, save_model, write_json, write_rows
 
 
 def test_rows_round_trip_with_their_types(tmp_path):
@@ -22,3 +24,26 @@ def test_json_is_written_whole_and_leaves_no_temporary(tmp_path):
     path = write_json({"a": [1, 2], "b": None}, tmp_path / "x.json")
     assert json.loads(path.read_text()) == {"a": [1, 2], "b": None}
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.json"]
+
+
+class _Model:
+    """Stands in for an SB3 model: ``save`` writes its bytes, or half of them and raises (a crash mid-save)."""
+
+    def __init__(self, data: bytes, crash: bool = False):
+        self.data, self.crash = data, crash
+
+    def save(self, path):
+        with open(path, "wb") as f:
+            f.write(self.data[: len(self.data) // 2] if self.crash else self.data)
+        if self.crash:
+            raise OSError("disk full")
+
+
+def test_a_model_is_saved_whole_or_the_previous_file_stays(tmp_path):
+
+    path = tmp_path / "model.zip"
+    save_model(_Model(b"first model"), path)
+    assert path.read_bytes() == b"first model" and sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]
+    with pytest.raises(OSError, match="disk full"):
+        save_model(_Model(b"second model", crash=True), path)
+    assert path.read_bytes() == b"first model"  # the half-written new one never took its place

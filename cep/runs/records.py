@@ -1,5 +1,5 @@
-"""Run records on disk: csv tables of rows (episodes, evaluations) read back with their types, and json files
-written atomically."""
+"""Run records on disk: csv tables of rows (episodes, evaluations) read back with their types, and json files and
+models written atomically."""
 
 from __future__ import annotations
 
@@ -51,5 +51,15 @@ def write_json(data, path: str | Path) -> Path:
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+    return path
+
+
+def save_model(model, path: str | Path) -> Path:
+    """An SB3 ``model`` saved as ``path`` (a ``.zip``), through a temporary file renamed into place: a crash leaves the
+    previous file, never half of the new one."""
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".tmp.zip")  # SB3 appends .zip to a name without it
+    model.save(tmp)
     os.replace(tmp, path)
     return path

@@ -20,7 +20,7 @@ from cep.runs.config import TrainRun
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.evaluate import summarise
 from cep.runs.paper import cells_env_kwargs
-from cep.runs.records import read_rows, write_rows
+from cep.runs.records import read_rows, save_model, write_rows
 
 #: in the run folder: the best snapshot so far; at the end the last one (model.zip becomes the selected one)
 SELECTED_MODEL, LAST_MODEL = "model_selected.zip", "model_last.zip"
@@ -70,9 +70,7 @@ class Selection:
         best = self.best
         row["selected"] = best is None or _score(row) > _score(best)
         if row["selected"]:
-            tmp = self.run_dir / (SELECTED_MODEL + ".tmp.zip")
-            model.save(tmp)
-            os.replace(tmp, self.run_dir / SELECTED_MODEL)
+            save_model(model, self.run_dir / SELECTED_MODEL)
         self.rows.append(row)
         write_rows(self.rows, self.run_dir / SELECTION_FILE)
         return row

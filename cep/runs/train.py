@@ -39,7 +39,7 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
     quote_override, save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
-from cep.runs.records import write_json
+from cep.runs.records import save_model, write_json
 from cep.runs.paper import table1_cells
 from cep.runs.selection import Selection
 from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
@@ -199,7 +199,7 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     if selection is not None and not selection.validated(len(rows)):  # the last snapshot is a candidate too
         selection.validate(model, len(rows))
     wall = time.perf_counter() - start
-    _save_model(model, run_dir)
+    save_model(model, run_dir / "model.zip")
     walls = segments()
     checkpoint(model)
     steps = int(model.num_timesteps) - prior_steps
@@ -218,12 +218,6 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     return model, rows, info
 
 
-def _save_model(model, run_dir: Path) -> None:
-    """``run_dir/model.zip``, written whole or not at all (a crash leaves the previous file)."""
-    model.save(run_dir / "model.tmp.zip")
-    os.replace(run_dir / "model.tmp.zip", run_dir / "model.zip")
-
-
 def _distil(model, cfg: TrainRun, run_dir: Path) -> dict:
     """The trained model's deployed policy copied into its actor (train.distil_rounds); the model as trained stays
     as ``model_before_distil.zip``, the teacher."""
@@ -232,7 +226,7 @@ def _distil(model, cfg: TrainRun, run_dir: Path) -> dict:
     os.replace(run_dir / "model.zip", run_dir / BEFORE_DISTIL)
     teacher = model_class(cfg).load(run_dir / BEFORE_DISTIL, device=cfg.device)
     info = distil_deployed(model, teacher, cfg)
-    _save_model(model, run_dir)
+    save_model(model, run_dir / "model.zip")
     log.info("distilled the deployed policy into the actor: %d rounds, %d labelled states, mse %.4f (%.0f s)",
              info["rounds"], info["states"], info["mse"], info["wall_s"])
     return info

@@ -61,7 +61,7 @@ def main() -> None:
         for name, (policy, env) in policies.items():
             env_kwargs = check_environment(replace(base, pursuers=pursuers, env=env))
             results[f"{name}_{pursuers}_pursuers"] = cost_per_step(env_kwargs, policy, args.episodes, args.repeats,
-                                                                   base.eval.seed)
+                                                                   base.eval.first_seed)
     print(json.dumps({"machine": platform.node(), "python": platform.python_version(), "model": args.model,
                       "episodes": args.episodes, "repeats": args.repeats, "results": results}, indent=2))
 

@@ -24,7 +24,7 @@ from cep.runs.train import build_model, make_vec_env
 
 def scaffold_vs_step(steps: int, seed: int) -> dict:
     cfg = TrainRun(seed=seed)
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
     rng = np.random.default_rng(seed)
     model.env.reset()
     t_step = t_scaffold = 0.0
@@ -48,7 +48,7 @@ def training_throughput(agent: str, steps: int, seed: int) -> dict:
     cfg = TrainRun(seed=seed)
     cfg.agent.name = agent
     cfg.agent.sac.learning_starts, cfg.agent.sac.buffer_size = 200, steps + 10
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
     start = time.perf_counter()
     model.learn(total_timesteps=steps)
     elapsed = time.perf_counter() - start

@@ -86,7 +86,7 @@ def episode_figures_of(run_dir: Path, report: Path) -> Callable[[], object]:
 
         torch.set_num_threads(1)
         trained = load_run_config(run_dir)
-        episode_figures(trained.env_kwargs(), load_policy(run_dir, "deployed"), report, trained.eval.seed,
+        episode_figures(trained.env_kwargs(), load_policy(run_dir, "deployed"), report, trained.eval.first_seed,
                         "SR2L evader (deployed)")
     return draw
 

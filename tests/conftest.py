@@ -82,7 +82,7 @@ def run_folder():
     def make(cfg, folder):
         folder.mkdir(parents=True)
         save_run_config(cfg, folder / "config.yaml")
-        build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0)).save(folder / "model.zip")
+        build_model(cfg, make_vec_env(cfg, cfg.env_kwargs())).save(folder / "model.zip")
         return folder
     return make
 

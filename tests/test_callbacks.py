@@ -6,7 +6,7 @@ from cep.runs.train import build_model, make_vec_env
 
 def test_the_logger_records_each_episode_and_stops_at_the_budget(tmp_path, smoke):
     cfg = smoke("train.episodes=2", "env.t_max=20")
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), cfg.seed), tmp_path)
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()), tmp_path)
     rows, evals, saved = [], [], []
     logger = EpisodeLogger(cfg, tmp_path, rows, evals, cfg.env_kwargs(), 0.0, checkpoint=saved.append)
     model.learn(total_timesteps=10_000, callback=logger)

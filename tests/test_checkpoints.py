@@ -5,7 +5,8 @@ import shutil
 
 import pytest
 
-from cep.runs.checkpoints import CHECKPOINT_DIR, FILES, MANIFEST, has_checkpoint, latest_checkpoint, verify
+from cep.runs.checkpoints import (CHECKPOINT_DIR, FILES, IMITATION_MEMORY, MANIFEST, RANDOM_STATE, has_checkpoint,
+                                  latest_checkpoint, verify)
 from cep.runs.config import ConfigError
 from cep.runs.records import read_rows
 from cep.runs.train import train
@@ -35,7 +36,7 @@ def test_the_last_two_checkpoints_are_kept_each_a_complete_verified_set(run):
     older, newest = checkpoints(run)
     for ckpt, episodes in ((older, 2), (newest, 3)):
         manifest = json.loads((ckpt / MANIFEST).read_text())
-        assert set(manifest["files"]) == set(FILES) and manifest["episodes"] == episodes
+        assert set(manifest["files"]) == {*FILES, RANDOM_STATE, IMITATION_MEMORY} and manifest["episodes"] == episodes
         assert all(entry["bytes"] == (ckpt / name).stat().st_size for name, entry in manifest["files"].items())
         assert verify(ckpt)["episodes"] == episodes
         assert len(read_rows(ckpt / "evals.csv")) == episodes  # an evaluation after every episode

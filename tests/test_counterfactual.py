@@ -135,9 +135,12 @@ def test_counterfactuals_are_reproducible_with_the_seed():
     np.testing.assert_array_equal(runs[0].replay_buffer.side.rewards, runs[1].replay_buffer.side.rewards)
 
 
-def test_without_counterfactuals_the_buffer_is_sb3s_own():
+def test_without_counterfactuals_the_buffer_is_sb3s_own_sampling_with_the_runs_generator():
+    from stable_baselines3.common.buffers import ReplayBuffer
+
     model = small_sr2l(Scaffold())
-    assert type(model.replay_buffer).__name__ == "ReplayBuffer"
+    assert type(model.replay_buffer).__name__ == "SeededReplayBuffer"
+    assert type(model.replay_buffer).__mro__[2] is ReplayBuffer and not hasattr(model.replay_buffer, "side")
 
 
 def test_imitation_remembers_every_takeover_and_pulls_the_actor_towards_the_planner():

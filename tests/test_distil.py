@@ -18,7 +18,7 @@ DISTIL = ("train.distil_rounds=2", "train.distil_episodes=3", "train.distil_epoc
 
 def _model(cfg, seed, folder):
     """An untrained SR2L model of ``cfg`` (its own init seed), saved to and loaded from ``folder``."""
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), seed))
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
     model.set_random_seed(seed)
     model.policy.actor.mu.reset_parameters()  # another actor than the default init of seed 0
     model.save(folder / f"model{seed}.zip")
@@ -112,7 +112,8 @@ def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away
     (("train.distil_loss=l1",), r"train.distil_loss='l1': must be one of mse, direction"),
     (("agent=iac", "train.distil_rounds=1"), r"train.distil_rounds=1: must be 0 for agent=iac"),
     (("train.distil_rounds=1", "train.distil_seed=999800"),  # 999,800 + 500 episodes reach the eval bank's 1,000,000
-     r"train.distil_seed=999800: the distillation's seeds .* must not overlap the evaluation's eval.seed \+ k"),
+     r"train.distil_seed=999800: the distillation's episodes \(reset seeds train.distil_seed \+ k, k < 500: "
+     r"\[999800, 1000300\)\) overlaps the evaluation bank .*train.distil_seed must be <= 999500 or >= 1001000"),
     (("train.distil_rounds=2", "train.distil_episodes=10", "train.distil_seed=4294967280"),
      r"train.distil_seed=4294967280: must be an integer in \[0, 4294967276\]"),
 ])

@@ -113,7 +113,7 @@ def test_deploy_changes_only_the_test_time_scaffold_and_is_recorded(tmp_path, co
     model = SR2L.load(smoke_run / "model.zip", device="cpu")
     assert (model.scaffold.beta, model.scaffold.lookahead) == (0.0, 2)  # the run itself is untouched
     model.scaffold = replace(model.scaffold, beta=10.0, lookahead=3)
-    by_hand = run_episodes(result["env"], DeployedSR2L(model), seed_bank(cfg.eval.seed, 6))
+    by_hand = run_episodes(result["env"], DeployedSR2L(model), seed_bank(cfg.eval.first_seed, 6))
     assert [(e.steps, e.total_reward, e.planner_steps) for e in read_episodes(
         tmp_path / "redeployed" / "episodes.csv")] == [(e.steps, e.total_reward, e.planner_steps) for e in by_hand]
     plain = evaluate(compose(f"model={smoke_run}", "eval.episodes=2", entry="evaluate"), tmp_path / "plain")

@@ -310,7 +310,7 @@ def test_an_accepted_sac_config_builds_in_stable_baselines3(overrides):
     except ConfigError:
         return
     with alarm(ALARM_S):
-        model = build_model(cfg, make_vec_env(cfg, kwargs, cfg.seed))
+        model = build_model(cfg, make_vec_env(cfg, kwargs))
     sac = cfg.agent.sac
     assert model.replay_buffer.buffer_size == max(sac.buffer_size // cfg.train.n_envs, 1)
     assert (model.batch_size, model.gradient_steps, model.train_freq.frequency) == (

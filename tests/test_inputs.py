@@ -280,7 +280,7 @@ def test_the_progress_bar_writes_the_step_count_in_full(tmp_path, smoke):
     from cep.runs.train import build_model, make_vec_env
 
     cfg = smoke("train.progress_bar=true")
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs(), 0), tmp_path)
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()), tmp_path)
     logger = EpisodeLogger(cfg, tmp_path, [], [], cfg.env_kwargs(), 0.0, checkpoint=lambda m: None)
     logger.init_callback(model)
     logger._on_training_start()

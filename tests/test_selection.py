@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from cep.agents.policies import load_policy
-from cep.runs.checkpoints import FILES, MANIFEST, latest_checkpoint, verify
+from cep.runs.checkpoints import FILES, IMITATION_MEMORY, MANIFEST, RANDOM_STATE, latest_checkpoint, verify
 from cep.runs.config import ConfigError
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.evaluate import evaluate_policy
@@ -81,7 +81,7 @@ def test_checkpoints_carry_the_selection_and_a_resume_continues_it(tmp_path, smo
     first = train(smoke("train.episodes=2", "train.checkpoint_every=1", *SELECT), tmp_path)
     ckpt, _ = latest_checkpoint(tmp_path)
     manifest = json.loads((ckpt / MANIFEST).read_text())
-    assert set(manifest["files"]) == set(FILES) | {SELECTION_FILE, SELECTED_MODEL}
+    assert set(manifest["files"]) == set(FILES) | {SELECTION_FILE, SELECTED_MODEL, RANDOM_STATE, IMITATION_MEMORY}
     selected_at_two, rows_at_two = _actor_weights(ckpt / SELECTED_MODEL), read_rows(ckpt / SELECTION_FILE)
     assert _same_weights(selected_at_two, _actor_weights(tmp_path / "model.zip"))
     # a crash after a later validation: its snapshot is replaced by the checkpoint's, its row forgotten
@@ -108,7 +108,8 @@ def test_a_checkpoint_with_a_file_it_may_not_hold_is_refused(tmp_path, smoke):
 
 @pytest.mark.parametrize("overrides, message", [
     (("train.select_every=5", "train.select_seed=999990"),
-     r"train.select_seed=999990: the validation's seeds .* must not overlap the evaluation's eval.seed \+ k, k < 1000"),
+     r"train.select_seed=999990: the validations \(reset seeds train.select_seed \+ k, k < 20: \[999990, 1000010\)\) "
+     r"overlaps the evaluation bank \(reset seeds eval.seed \+ k, k < 1000: .*must be <= 999980 or >= 1001000"),
     (("train.select_every=5", "eval.episodes=5000", "train.select_seed=1004000"),
      r"train.select_seed=1004000: .*k < 5000"),
     (("train.select_cells=everywhere",), r"train.select_cells='everywhere'"),
@@ -123,7 +124,7 @@ def test_bad_selection_values_are_refused_by_name(smoke, overrides, message):
 
 def test_validation_seeds_next_to_the_evaluations_are_accepted(smoke):
     cfg = smoke("train.select_every=5", "train.select_seed=999980", "train.select_episodes=20")
-    assert cfg.train.select_seed + cfg.train.select_episodes == cfg.eval.seed
+    assert cfg.train.select_seed + cfg.train.select_episodes == cfg.eval.first_seed
     assert len(selection_cells(smoke("train.cells=table1"))) == 25
     assert len(selection_cells(smoke("train.select_cells=table1_v1"))) == 10
     assert selection_cells(smoke()) == [smoke().env_kwargs()]

@@ -143,7 +143,7 @@ def test_evaluations_during_training_use_the_actor_alone(tmp_path, smoke):
     assert [e["episode"] for e in evals] == [3]
     # the same seeds, played again by the saved actor on its own, give the same figures
     policy = load_policy(tmp_path, "actor")
-    again = summarise(run_episodes(cfg.env_kwargs(), policy, seed_bank(cfg.eval.seed, 6)))
+    again = summarise(run_episodes(cfg.env_kwargs(), policy, seed_bank(cfg.eval.first_seed, 6)))
     for key in ("escape_rate", "capture_rate", "timeout_rate", "mean_reward_per_step"):
         assert evals[0][key] == pytest.approx(again[key], abs=1e-12)
 
@@ -170,7 +170,7 @@ def test_train_cells_table1_v1_draws_only_the_cells_where_pursuers_are_as_fast_a
     assert len(training_cells(smoke("train.cells=table1"))) == 25
     cfg = smoke("train.cells=table1_v1")
     assert training_cells(cfg) == [(1.0, r, m) for r in (1.0, 2.0) for m in (10, 20, 30, 40, 50)]
-    mixture = make_vec_env(cfg, cfg.env_kwargs(), 0).envs[0].env  # the Monitor's env
+    mixture = make_vec_env(cfg, cfg.env_kwargs()).envs[0].env.env  # inside the Monitor and the training starts
     evader_speed = cfg.env.evader_max_speed
     assert sorted((c.unwrapped.n_pursuers, c.unwrapped.evader_sensing_radius / cfg.env.pursuer_sensing_radius)
                   for c in mixture.cells) == sorted((m, r) for r in (1.0, 2.0) for m in (10, 20, 30, 40, 50))
@@ -187,7 +187,7 @@ def test_a_long_horizon_run_trains_on_table_cells_with_the_horizon_penalty(tmp_p
 
     from cep.runs.train import build_model, make_vec_env
 
-    venv = make_vec_env(cfg, cfg.env_kwargs(), 0)
+    venv = make_vec_env(cfg, cfg.env_kwargs())
     model = build_model(cfg, venv)
     assert isinstance(model.replay_buffer, NStepReplayBuffer) and model.replay_buffer.n_steps == 3
     pursuers = set()

@@ -26,8 +26,12 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 import torch as th
-from stable_baselines3.common.buffers import NStepReplayBuffer, ReplayBuffer
 from stable_baselines3.common.type_aliases import ReplayBufferSamples
+
+from cep.agents.buffers import SeededNStepReplayBuffer, SeededReplayBuffer
+
+#: streams of the buffer's seed: the draw of each batch's share of side samples, and the side buffer's own draws
+SPLIT_STREAM, SIDE_STREAM = 1, 2
 
 
 def counterfactual_actions(k: int, actor_action: np.ndarray, planner_action: np.ndarray, stored: np.ndarray,
@@ -80,21 +84,25 @@ def counterfactual_label(mode: str, estimate: Estimate, executed_estimate: float
 
 
 class SideBuffer:
-    """Mixin for an SB3 replay buffer: a one-step side buffer (``self.side``) sampled with the main one.
+    """Mixin for a seeded SB3 replay buffer (:mod:`cep.agents.buffers`): a one-step side buffer (``self.side``)
+    sampled with the main one.
 
-    ``sample`` draws ``Binomial(batch, side share)`` of the batch from the side (at most batch - 1); with an
-    n-step main buffer the side samples get the one-step discount ``side_gamma``.
+    ``sample`` draws ``Binomial(batch, side share)`` of the batch from the side (at most batch - 1) with the buffer's
+    own generator; with an n-step main buffer the side samples get the one-step discount ``side_gamma``.
     """
 
-    def __init__(self, *args, side_size: int = 1, side_gamma: float = 0.99, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.side = ReplayBuffer(side_size, self.observation_space, self.action_space, device=self.device,
-                                 n_envs=1, handle_timeout_termination=self.handle_timeout_termination)
+    def __init__(self, *args, side_size: int = 1, side_gamma: float = 0.99, seed=None, **kwargs):
+        super().__init__(*args, seed=seed, **kwargs)
+        stream = (lambda k: None) if seed is None else (lambda k: [*np.atleast_1d(seed).tolist(), k])
+        self.split_rng = np.random.default_rng(stream(SPLIT_STREAM))
+        self.side = SeededReplayBuffer(side_size, self.observation_space, self.action_space, device=self.device,
+                                       n_envs=1, handle_timeout_termination=self.handle_timeout_termination,
+                                       seed=stream(SIDE_STREAM))
         self.side_gamma = side_gamma
 
     def sample(self, batch_size: int, env=None) -> ReplayBufferSamples:
         n_main, n_side = self.size() * self.n_envs, self.side.size()
-        k = int(np.random.binomial(batch_size, n_side / (n_main + n_side))) if n_side else 0
+        k = int(self.split_rng.binomial(batch_size, n_side / (n_main + n_side))) if n_side else 0
         k = min(k, batch_size - 1)
         main = super().sample(batch_size - k, env)
         if k == 0:
@@ -113,9 +121,9 @@ class SideBuffer:
                       np.array([done]), [{"TimeLimit.truncated": timeout and not done}])
 
 
-class SideReplayBuffer(SideBuffer, ReplayBuffer):
-    """SB3's one-step replay buffer with a counterfactual side buffer."""
+class SideReplayBuffer(SideBuffer, SeededReplayBuffer):
+    """The run's one-step replay buffer with a counterfactual side buffer."""
 
 
-class SideNStepReplayBuffer(SideBuffer, NStepReplayBuffer):
-    """SB3's n-step replay buffer with a (one-step) counterfactual side buffer."""
+class SideNStepReplayBuffer(SideBuffer, SeededNStepReplayBuffer):
+    """The run's n-step replay buffer with a (one-step) counterfactual side buffer."""

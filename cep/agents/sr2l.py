@@ -21,6 +21,7 @@ import torch as th
 from stable_baselines3 import SAC
 from stable_baselines3.common.vec_env import DummyVecEnv
 
+from cep.agents.buffers import buffer_seed, seeded_buffer
 from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
                                        counterfactual_label)
 from cep.agents.lookahead import compare_with_planner
@@ -218,23 +219,25 @@ class SR2L(SAC):
         self._fade_rng = np.random.default_rng(seed)
         self._counterfactual_rng = np.random.default_rng(None if seed is None else [seed, 1])
         self._dagger_rng = np.random.default_rng(None if seed is None else [seed, 2])
+        self._imitation_rng = np.random.default_rng(None if seed is None else [seed, 3])  # the imitation's batches
         self._pending: list | None = None
         self.counterfactual_seconds, self.counterfactuals_stored = 0.0, 0
         self.reset_scaffold_stats()
         super().__init__(policy, env, **kwargs)
 
     def _setup_model(self) -> None:
-        custom = self.scaffold.counterfactuals and self.replay_buffer_class is None
-        if custom:  # the side buffer holds the counterfactuals (one per K per step, so as many as the main one)
-            if self.n_steps > 1:
-                self.replay_buffer_class = SideNStepReplayBuffer
-                self.replay_buffer_kwargs.update(n_steps=self.n_steps, gamma=self.gamma)
+        if self.replay_buffer_class is None:  # the run's own draws (cep.agents.buffers), counterfactuals beside
+            if self.scaffold.counterfactuals:  # the side buffer holds one per K per step: as many as the main one
+                self.replay_buffer_class = SideNStepReplayBuffer if self.n_steps > 1 else SideReplayBuffer
+                self.replay_buffer_kwargs.update(side_size=self.buffer_size, side_gamma=self.gamma)
+                if self.n_steps > 1:
+                    self.replay_buffer_kwargs.update(n_steps=self.n_steps, gamma=self.gamma)
+                self.replay_buffer_kwargs.update(seed=buffer_seed(self.seed))
             else:
-                self.replay_buffer_class = SideReplayBuffer
-            self.replay_buffer_kwargs.update(side_size=self.buffer_size, side_gamma=self.gamma)
-        with warnings.catch_warnings():
-            if custom:  # SB3 warns that n_steps is ignored with a custom buffer: it is passed above
-                warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+                self.replay_buffer_class, kwargs = seeded_buffer(self.n_steps, self.gamma, self.seed)
+                self.replay_buffer_kwargs.update(kwargs)
+        with warnings.catch_warnings():  # SB3 warns that n_steps is ignored with a custom buffer: it is passed above
+            warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
             super()._setup_model()
         size = self.buffer_size if self.scaffold.imitate else 1
         self._imitation_obs = np.zeros((size, *self.observation_space.shape), dtype=np.float32)
@@ -372,7 +375,7 @@ class SR2L(SAC):
 
     def imitation_step(self, batch_size: int) -> float:
         """One actor step on ``imitate * mean |mu(s) - a_p|^2`` over a batch of remembered take-overs; the loss."""
-        index = np.random.randint(0, self._imitation_count, batch_size)
+        index = self._imitation_rng.integers(0, self._imitation_count, batch_size)
         obs = th.as_tensor(self._imitation_obs[index], device=self.device)
         target = th.as_tensor(self.policy.scale_action(self._imitation_actions[index]), device=self.device)
         loss = self.scaffold.imitate * ((self.actor(obs, deterministic=True) - target) ** 2).sum(dim=1).mean()
@@ -380,6 +383,20 @@ class SR2L(SAC):
         loss.backward()
         self.actor.optimizer.step()
         return float(loss.item())
+
+    def save_imitation_memory(self, path) -> None:
+        """The memory of states to imitate (``Scaffold.imitate``), which SB3's ``save`` leaves out as it does the
+        replay buffer: a checkpoint carries it so that a resumed run imitates what the uninterrupted one would."""
+        n = self._imitation_count
+        np.savez(path, obs=self._imitation_obs[:n], actions=self._imitation_actions[:n],
+                 next=np.int64(self._imitation_next), count=np.int64(n))
+
+    def load_imitation_memory(self, path) -> None:
+        """The memory :meth:`save_imitation_memory` wrote, back in place."""
+        with np.load(path) as saved:
+            n = int(saved["count"])
+            self._imitation_obs[:n], self._imitation_actions[:n] = saved["obs"], saved["actions"]
+            self._imitation_next, self._imitation_count = int(saved["next"]), n
 
     # -- statistics for logging ------------------------------------------------------------------
     def _record(self, choice: ScaffoldChoice) -> None:

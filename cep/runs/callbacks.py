@@ -30,7 +30,7 @@ class EpisodeLogger(BaseCallback):
     :param evals: the evaluations of the actor alone so far; appended to in place
     :param env_kwargs: the env the evaluations play in
     :param start_time: ``time.perf_counter()`` at the run's start, earlier segments included
-    :param checkpoint: ``checkpoint(model)`` saves a checkpoint (called after SB3 stored the step)
+    :param checkpoint: ``checkpoint(model)`` saves a checkpoint (called between two steps, after the update)
     :param selection: the model selection (``train.select_every``), or None
     """
 
@@ -61,8 +61,9 @@ class EpisodeLogger(BaseCallback):
                                      loc["rewards"], loc["dones"], loc["infos"])
         return False
 
-    def _on_rollout_end(self) -> None:
-        # after SB3 stored the step's transitions, so a checkpoint's buffer matches its step count
+    def _on_rollout_start(self) -> None:
+        # between two env steps, after SB3 stored the last one's transition and made its update: a run resumed from
+        # here goes on as this one does (cep.runs.checkpoints)
         if self.checkpoint_due:
             self.checkpoint(self.model)
             self.checkpoint_due = False
@@ -90,13 +91,25 @@ class EpisodeLogger(BaseCallback):
             self.bar.update(1)
             self.bar.set_postfix(train_escape=f"{np.mean([r['escaped'] for r in recent]):.2f}",
                                  r_step=f"{row['reward_per_step']:.3f}", steps=f"{self.num_timesteps:,}")
-        train = self.cfg.train
-        if train.eval_every and len(rows) % train.eval_every == 0:
+        if len(rows) < self.cfg.train.episodes:  # the budget's last episode: in finish(), after the last update
+            self.evaluate_and_validate()
+            self.checkpoint_due = bool(self.cfg.train.checkpoint_every) and len(rows) % self.cfg.train.checkpoint_every == 0
+
+    def evaluate_and_validate(self) -> None:
+        """The actor-alone evaluation and the model selection's validation due after this many episodes."""
+        train, episodes = self.cfg.train, len(self.rows)
+        if train.eval_every and episodes % train.eval_every == 0 and not any(
+                row["episode"] == episodes for row in self.evals):
             self.evaluate_actor()
-        if self.selection is not None and self.selection.due(len(rows)):
+        if self.selection is not None and self.selection.due(episodes):
             self.validate()
-        if train.checkpoint_every and len(rows) % train.checkpoint_every == 0 and len(rows) < train.episodes:
-            self.checkpoint_due = True
+
+    def finish(self) -> None:
+        """After the last update: the last episode's evaluation if due, and its validation (the last snapshot is
+        always a candidate)."""
+        self.evaluate_and_validate()
+        if self.selection is not None and not self.selection.validated(len(self.rows)):
+            self.validate()
 
     def evaluate_actor(self) -> None:
         """The actor alone on the first seeds of the eval bank: the honest learning curve."""

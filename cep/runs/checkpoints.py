@@ -1,8 +1,13 @@
 """Checkpoints of a training run, each a complete set or absent: ``checkpoints/<num_timesteps>/``.
 
-A checkpoint holds ``model.zip``, ``replay_buffer.pkl``, ``episodes.csv``, ``evals.csv``,
-``state.json`` (with ``train.select_every`` also ``selection.csv`` and ``model_selected.zip``,
-:mod:`cep.runs.selection`) and ``MANIFEST.json`` (each file's size and sha256). Every file is written into a
+A checkpoint holds ``model.zip`` (the networks, their optimizers, the entropy coefficient, SR2L's own generators),
+``replay_buffer.pkl`` (with its generator and any counterfactual side buffer), ``random_state.json`` (torch's global
+generator, which SB3 samples actions and losses with, and the action space's), ``episodes.csv``, ``evals.csv``,
+``state.json``, with ``agent.scaffold.imitate`` also ``imitation.npz`` (SR2L's memory of take-overs), with
+``train.select_every`` also ``selection.csv`` and ``model_selected.zip`` (:mod:`cep.runs.selection`), and
+``MANIFEST.json`` (each file's size and sha256). A checkpoint is taken between two env steps, after the update of
+the first: with one env, a run resumed from it goes on exactly as the uninterrupted run (its next episode starts
+from the same seed, :class:`cep.runs.shaping.TrainingStarts`). Every file is written into a
 temporary folder, flushed to disk, the manifest written last, and the folder renamed into place; a
 checkpoint counts only when its manifest is complete and every file matches it, so a crash at any
 moment leaves either the new set or none of it. Resume reads the newest valid checkpoint, else the
@@ -11,6 +16,7 @@ one before (the last :data:`KEEP` are kept), else refuses with a :class:`ConfigE
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import json
 import logging
@@ -19,18 +25,21 @@ import shutil
 from pathlib import Path
 from typing import Callable, Sequence
 
+import numpy as np
+
 from cep.runs.config import ConfigError
-from cep.runs.records import read_rows, write_rows
+from cep.runs.records import MANIFEST, BrokenFolder, read_manifest, read_rows, seal_folder, write_rows
 from cep.runs.selection import SELECTED_MODEL, SELECTION_FILE
 
 log = logging.getLogger("cep.train")
 
 CHECKPOINT_DIR = "checkpoints"
-MANIFEST = "MANIFEST.json"
 #: the files of a checkpoint, all named by its manifest
 FILES = ("model.zip", "replay_buffer.pkl", "episodes.csv", "evals.csv", "state.json")
-#: the files a checkpoint holds besides, where the run has them (a run choosing its model by validation)
-OPTIONAL_FILES = (SELECTION_FILE, SELECTED_MODEL)
+RANDOM_STATE, IMITATION_MEMORY = "random_state.json", "imitation.npz"
+#: the files a checkpoint holds besides, where the run has them (SR2L's imitation memory, a run choosing its model by
+#: validation; a checkpoint of an earlier cep lacks the random state)
+OPTIONAL_FILES = (RANDOM_STATE, IMITATION_MEMORY, SELECTION_FILE, SELECTED_MODEL)
 #: complete checkpoints kept: the newest and the one before it, to fall back on
 KEEP = 2
 FORMAT = 1
@@ -44,22 +53,6 @@ class BadCheckpoint(Exception):
 
 def write_episodes(rows: list[dict], path: Path) -> None:
     write_rows(rows, path, EPISODE_FIELDS)
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
 
 
 def save_checkpoint(model, run_dir: Path, rows: list[dict], evals: Sequence[dict] = (),
@@ -78,6 +71,9 @@ def save_checkpoint(model, run_dir: Path, rows: list[dict], evals: Sequence[dict
     tmp.mkdir()
     model.save(tmp / "model.zip")
     model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    (tmp / RANDOM_STATE).write_text(json.dumps(random_state(model)))
+    if getattr(model, "scaffold", None) is not None and model.scaffold.imitate:
+        model.save_imitation_memory(tmp / IMITATION_MEMORY)
     write_episodes(rows, tmp / "episodes.csv")
     (tmp / "episodes.csv").touch()  # no rows yet: an empty table
     write_rows(list(evals), tmp / "evals.csv")
@@ -88,18 +84,9 @@ def save_checkpoint(model, run_dir: Path, rows: list[dict], evals: Sequence[dict
     (tmp / "state.json").write_text(json.dumps(state))
     if extra is not None:
         extra(tmp)
-    files = {}
-    for name in FILES + tuple(n for n in OPTIONAL_FILES if (tmp / n).is_file()):
-        _fsync(tmp / name)
-        files[name] = {"bytes": (tmp / name).stat().st_size, "sha256": _sha256(tmp / name)}
-    manifest = {"format": FORMAT, "episodes": len(rows), "num_timesteps": steps, "files": files}
-    (tmp / (MANIFEST + ".tmp")).write_text(json.dumps(manifest, indent=2))
-    _fsync(tmp / (MANIFEST + ".tmp"))
-    os.replace(tmp / (MANIFEST + ".tmp"), tmp / MANIFEST)  # last: from here on the set is complete
-    final = root / str(steps)
-    if final.exists():  # the same step count saved again (an interrupt right after a checkpoint): the newer wins
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+    # the same step count saved again (an interrupt right after a checkpoint): the newer wins
+    final = seal_folder(tmp, root / str(steps), FILES + tuple(n for n in OPTIONAL_FILES if (tmp / n).is_file()),
+                        format=FORMAT, episodes=len(rows), num_timesteps=steps)
     _prune(root, keep=final)
     write_episodes(rows, Path(run_dir) / "episodes.csv")
     log.info("checkpoint: %d episodes, %d steps -> %s", len(rows), steps, final)
@@ -132,23 +119,11 @@ def _valid(ckpt: Path) -> bool:
 def verify(ckpt: Path) -> dict:
     """The state of a complete, intact checkpoint; :class:`BadCheckpoint` saying what is wrong otherwise."""
     try:
-        manifest = json.loads((ckpt / MANIFEST).read_text())
-    except FileNotFoundError:
-        raise BadCheckpoint(f"{MANIFEST} missing (an interrupted write)") from None
-    except (OSError, ValueError) as err:
-        raise BadCheckpoint(f"{MANIFEST} unreadable: {err}") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT or \
-            not isinstance(manifest.get("files"), dict) or \
-            not set(FILES) <= set(manifest["files"]) <= set(FILES + OPTIONAL_FILES):
-        raise BadCheckpoint(f"{MANIFEST} is not a complete manifest of {', '.join(FILES)}")
-    for name, entry in manifest["files"].items():
-        path = ckpt / name
-        if not path.is_file():
-            raise BadCheckpoint(f"{name} missing")
-        if not isinstance(entry, dict) or path.stat().st_size != entry.get("bytes"):
-            raise BadCheckpoint(f"{name} has {path.stat().st_size} bytes, the manifest says {entry.get('bytes')}")
-        if _sha256(path) != entry.get("sha256"):
-            raise BadCheckpoint(f"{name} differs from the manifest's sha256")
+        manifest = read_manifest(ckpt, FILES, FILES + OPTIONAL_FILES)
+    except BrokenFolder as err:
+        raise BadCheckpoint(str(err)) from None
+    if manifest.get("format") != FORMAT:
+        raise BadCheckpoint(f"{MANIFEST} is of format {manifest.get('format')!r}, not {FORMAT}")
     try:
         state = json.loads((ckpt / "state.json").read_text())
         rows = read_rows(ckpt / "episodes.csv")
@@ -193,7 +168,78 @@ def load_progress(ckpt: Path) -> tuple[list[dict], list[dict]]:
 
 
 def load_model(cls, ckpt: Path, env, **load_kwargs):
-    """The checkpoint's model on ``env``, with its replay buffer."""
+    """The checkpoint's model on ``env``, with its replay buffer, imitation memory and random state."""
     model = cls.load(ckpt / "model.zip", env=env, **load_kwargs)
     model.load_replay_buffer(ckpt / "replay_buffer.pkl")
+    if (ckpt / IMITATION_MEMORY).is_file():
+        model.load_imitation_memory(ckpt / IMITATION_MEMORY)
+    if (ckpt / RANDOM_STATE).is_file():  # last: SB3's load re-seeds the generators with the run's seed
+        restore_random_state(model, json.loads((ckpt / RANDOM_STATE).read_text()))
     return model
+
+
+def random_state(model) -> dict:
+    """The generators of a training run that live outside the model's own attributes: torch's global one (SB3 draws
+    SAC's sampled actions and its losses' actions there) and the action space's (the warm-up's uniform actions)."""
+    import torch
+
+    return {"torch": base64.b64encode(torch.get_rng_state().numpy().tobytes()).decode(),
+            "action_space": model.action_space.np_random.bit_generator.state}
+
+
+def restore_random_state(model, state: dict) -> None:
+    import torch
+
+    torch.set_rng_state(torch.from_numpy(np.frombuffer(base64.b64decode(state["torch"]), dtype=np.uint8).copy()))
+    model.action_space.np_random.bit_generator.state = state["action_space"]
+
+
+def fingerprint(model) -> dict[str, str]:
+    """A sha256 of everything a training run learns with, by name: every tensor of every network and optimizer
+    state dict, the replay buffer's arrays and generator, SR2L's imitation memory and generators, the counters. Two
+    runs whose fingerprints are equal have learned, and would go on learning, the same."""
+    import torch
+
+    def digest(*parts) -> str:
+        h = hashlib.sha256()
+        for part in parts:
+            if isinstance(part, torch.Tensor):
+                part = part.detach().cpu().numpy()
+            h.update(np.ascontiguousarray(part).tobytes() if isinstance(part, np.ndarray) else repr(part).encode())
+        return h.hexdigest()
+
+    def state_dict(sd, prefix=""):
+        out = []
+        for key, value in sd.items():
+            if isinstance(value, dict):
+                out += state_dict(value, f"{prefix}{key}.")
+            elif isinstance(value, (list, tuple)) and key == "param_groups":
+                out.append(repr([{k: v for k, v in g.items()} for g in value]))
+            else:
+                out.append(value)
+        return out
+
+    prints = {"policy": digest(*state_dict(model.policy.state_dict())),
+              "actor.optimizer": digest(*state_dict(model.actor.optimizer.state_dict())),
+              "critic.optimizer": digest(*state_dict(model.critic.optimizer.state_dict())),
+              "counters": digest(model.num_timesteps, model._n_updates, model._episode_num)}
+    if getattr(model, "log_ent_coef", None) is not None:
+        prints["ent_coef"] = digest(model.log_ent_coef, *state_dict(model.ent_coef_optimizer.state_dict()))
+    buffer = model.replay_buffer
+    if buffer is not None:
+        arrays = [getattr(buffer, name) for name in ("observations", "next_observations", "actions", "rewards",
+                                                     "dones", "timeouts") if getattr(buffer, name, None) is not None]
+        prints["replay_buffer"] = digest(buffer.pos, buffer.full, *arrays)
+        if hasattr(buffer, "sampling_state"):
+            prints["replay_buffer.generator"] = digest(*buffer.sampling_state.get_state())
+        if hasattr(buffer, "side"):
+            side = buffer.side
+            prints["side_buffer"] = digest(side.pos, side.full, side.observations, side.next_observations,
+                                           side.actions, side.rewards, side.dones, repr(buffer.split_rng.bit_generator.state))
+    if getattr(model, "scaffold", None) is not None:
+        n = model._imitation_count
+        prints["imitation_memory"] = digest(n, model._imitation_next, model._imitation_obs[:n],
+                                            model._imitation_actions[:n])
+        prints["sr2l.generators"] = digest(*(repr(getattr(model, name).bit_generator.state) for name in
+                                             ("_fade_rng", "_counterfactual_rng", "_dagger_rng", "_imitation_rng")))
+    return prints

@@ -33,6 +33,8 @@ import cep.conf
 from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import Scaffold
+from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
+                            training_bank)
 from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
@@ -56,8 +58,6 @@ SEED_MAX = 2**32 - 1
 MEMORY_FRACTION = 0.5
 #: a hidden layer's width and the number of hidden layers: 8 layers of 4096 (SAC's five nets) hold ~2.7 GB
 MAX_NET_WIDTH, MAX_NET_DEPTH = 4096, 8
-#: the episodes of a Table 1 cell (conf/experiment/table1.yaml): the model selection keeps clear of that many
-TABLE1_EPISODES = 1000
 #: gradient steps per update: 1000 at 64x64 nets take ~1 s of every env step
 MAX_GRADIENT_STEPS = 1000
 #: env steps between updates: 10^5 steps are ~300 default episodes without learning
@@ -413,8 +413,7 @@ class TrainConfig:
     select_every: int = 0
     select_episodes: int = 20  # episodes a cell of each validation, in [1, 1e7]
     select_cells: str = "training"  # training (train.cells' cells) | default (the run's env) | table1 | table1_v1
-    # the validation's seed bank: the tuning bank (README, Deviations: k_b), disjoint from the evaluation's
-    select_seed: int = 2_000_000
+    select_seed: int = named_bank("selection")  # the validation's seed bank (cep.runs.banks)
     # after training, DAgger rounds that copy the run's deployed policy (actor + scaffold) into its actor
     # (cep.runs.distil, beyond the paper); 0: none. Each round plays distil_episodes episodes of train.cells' cells
     # (round 0 the deployed policy, later rounds the actor alone) on the seed bank distil_seed + k
@@ -424,7 +423,7 @@ class TrainConfig:
     distil_lr: float = 1e-4  # Adam's step size for the actor's fit, in (0, 1]
     # the fit's loss (cep.runs.distil.action_loss): mse | direction (the unit directions' and the speeds' errors)
     distil_loss: str = "mse"
-    distil_seed: int = 4_000_000  # disjoint from the evaluation's and the validation's banks
+    distil_seed: int = named_bank("distillation")  # the distillation's seed bank (cep.runs.banks)
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
@@ -457,15 +456,29 @@ class TrainConfig:
 @dataclass
 class EvalConfig:
     episodes: int = 200  # Monte-Carlo episodes (Table 1 uses 1000), in [1, 1e7]
-    # seed bank: episode k starts from reset(seed=seed + k), the same for every agent; seed + episodes - 1 <= 2^32 - 1
-    seed: int = 1_000_000
+    # the named seed bank the episodes start from, episode k from reset(seed=first + k), the same for every policy
+    # (cep.runs.banks): tuning (first seed 1,000,000: every development choice) | test (7,000,000: the final
+    # reports only, nothing is chosen on it)
+    bank: str = "tuning"
+    # a bank of one's own instead of eval.bank: its first seed, in [0, 2^32 - 1], the bank staying <= 2^32 - 1;
+    # null: eval.bank's
+    seed: Optional[int] = None
     batch: int = 64  # episodes run in lockstep (one batched policy call per step), in [1, 1024]
     policy: str = "deployed"  # an SR2L run as deployed (actor + scaffold, SPEC 3) | actor (the actor alone)
 
+    @property
+    def first_seed(self) -> int:
+        """The first seed of the bank played: ``eval.seed``, else the named bank's."""
+        return named_bank(self.bank) if self.seed is None else self.seed
+
     def check(self) -> None:
         checks.integer("eval.episodes", self.episodes, low=1, high=MAX_EPISODES)
-        checks.integer("eval.seed", self.seed, low=0, high=SEED_MAX)
-        checks.require(self.seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.seed,
+        checks.choice("eval.bank", self.bank, EVALUATION_BANKS)
+        if self.seed is not None:
+            checks.integer("eval.seed", self.seed, low=0, high=SEED_MAX)
+            checks.require(self.bank == "tuning", "eval.seed", self.seed,
+                           f"a bank of one's own replaces eval.bank={self.bank}: give one of the two")
+        checks.require(self.first_seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.first_seed,
                        f"the seed bank eval.seed + k, k < eval.episodes={self.episodes}, must stay <= {SEED_MAX}: "
                        f"eval.seed <= {SEED_MAX - self.episodes + 1}")
         checks.integer("eval.batch", self.batch, low=1, high=MAX_EVAL_BATCH)
@@ -563,6 +576,8 @@ class Config:
 
     def ignored(self, key: str) -> str | None:
         """Why a command-line override of ``key`` would have no effect in this config (it is then refused)."""
+        if key == "eval.bank" and self.eval.seed is not None:
+            return "eval.seed gives the bank's first seed: eval.bank is not used"
         return None
 
 
@@ -580,54 +595,44 @@ class TrainRun(Config):
     resume: Optional[str] = None  # a run folder to continue (its config and checkpoint); only train.episodes may change
 
     def _sections(self) -> list:
-        judged = (self.eval.seed, max(self.eval.episodes, TABLE1_EPISODES))
-        return [self.train, _SeedBank(self.eval.seed, self.train.eval_episodes if self.train.eval_every else 1),
-                _DisjointBank("train.select_seed", self.train.select_seed,
-                              self.train.select_episodes if self.train.select_every else 0, *judged,
-                              "the validation's seeds train.select_seed + k, k < train.select_episodes",
-                              "a model chosen on its test episodes would be judged on them"),
-                _DisjointBank("train.distil_seed", self.train.distil_seed,
-                              self.train.distil_rounds * self.train.distil_episodes, *judged,
-                              "the distillation's seeds train.distil_seed + k, k < train.distil_rounds * "
-                              "train.distil_episodes", "an actor fitted on its test episodes would be judged on them"),
-                _DistilNeedsScaffold(self.train.distil_rounds, self.agent.name)]
+        return [self.train, _RunBanks(self), _DistilNeedsScaffold(self.train.distil_rounds, self.agent.name)]
 
     def ignored(self, key: str) -> str | None:
         if self.agent.name == "pfm" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
             return "agent=pfm trains nothing: its run is the evaluation of the planner (eval.*, agent.planner.*)"
-        return None
+        return super().ignored(key)
 
 
 @dataclass
-class _SeedBank:
-    """The evaluations during training use the first ``episodes`` seeds of the eval seed bank."""
+class _RunBanks:
+    """A training run's seed banks, kept apart (cep.runs.banks): its training episodes, the validations and the
+    distillation never meet the bank it is evaluated on or the test bank. A refusal names the key that moved a bank
+    (the one set away from its default)."""
 
-    seed: int
-    episodes: int
-
-    def check(self) -> None:
-        checks.require(self.seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.seed,
-                       f"the seed bank eval.seed + k, k < train.eval_episodes={self.episodes}, must stay <= {SEED_MAX}")
-
-
-@dataclass
-class _DisjointBank:
-    """A seed bank of training (``key``'s) must not hold the seeds the run is judged on: the evaluation's bank, at
-    least as long as a Table 1 cell's."""
-
-    key: str
-    seed: int
-    episodes: int
-    eval_seed: int
-    eval_episodes: int
-    bank: str  # the bank, in words
-    why: str
+    run: "TrainRun"
 
     def check(self) -> None:
-        disjoint = self.seed + self.episodes <= self.eval_seed or self.seed >= self.eval_seed + self.eval_episodes
-        checks.require(self.episodes == 0 or disjoint, self.key, self.seed,
-                       f"{self.bank}={self.episodes}, must not overlap the evaluation's eval.seed + k, "
-                       f"k < {self.eval_episodes} (eval.seed = {self.eval_seed}): {self.why}")
+        run, train, evaluation = self.run, self.run.train, self.run.eval
+        judged = max(evaluation.episodes, JUDGED_EPISODES, train.eval_episodes if train.eval_every else 0)
+        checks.require(evaluation.first_seed + judged - 1 <= SEED_MAX, "eval.seed", evaluation.first_seed,
+                       f"the seed bank eval.seed + k, k < {judged} (the evaluations during training or a Table 1 "
+                       f"cell's {JUDGED_EPISODES}), must stay <= {SEED_MAX}")
+        judged_banks = [Bank("evaluation bank", "eval.seed", evaluation.first_seed, judged),
+                        Bank("test bank", "eval.bank", named_bank("test"), BANK_SIZE)]
+        movable = {"eval.seed": evaluation.seed is not None}
+        learned = [(training_bank(run.seed, train.episodes + train.n_envs),
+                    "the run would be judged on episodes it trained on"),
+                   (Bank("validations", "train.select_seed", train.select_seed,
+                         train.select_episodes if train.select_every else 0),
+                    "a model chosen on its test episodes would be judged on them"),
+                   (Bank("distillation's episodes", "train.distil_seed", train.distil_seed,
+                         train.distil_rounds * train.distil_episodes),
+                    "an actor fitted on its test episodes would be judged on them")]
+        for bank, why in learned:
+            for judged_bank in judged_banks:
+                if movable.get(judged_bank.key) and run._blame((bank.key, judged_bank.key)) == judged_bank.key:
+                    require_apart(judged_bank, bank, why)
+                require_apart(bank, judged_bank, why)
 
 
 @dataclass
@@ -678,10 +683,10 @@ class EvaluateRun(Config):
 
     def ignored(self, key: str) -> str | None:
         if key == "seed":
-            return "cep.evaluate plays the seed bank eval.seed + k: set eval.seed"
+            return "cep.evaluate plays the seed bank eval.bank (or eval.seed + k): set one of those"
         if key.startswith(("agent.sac.", "train.")):
             return "cep.evaluate trains nothing"
-        return None  # with model=, env.* and the agent's settings are refused by cep.runs.evaluate.resolve_model
+        return super().ignored(key)  # with model=, env.* and the agent's settings are refused by cep.runs.evaluate.resolve_model
 
 
 #: env keyword -> the config key it comes from, for the start-up check's messages
@@ -792,7 +797,8 @@ def save_run_config(cfg: Config, path: str | Path) -> None:
 
 #: keys a run's config.yaml may lack because it was written before they existed, with the value such a run used
 #: (today's defaults differ: without this an older run would load with another observation or scaffold)
-KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate": 0.0, "agent.scaffold.lookahead": 1}
+KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate": 0.0, "agent.scaffold.lookahead": 1,
+                            "eval.bank": "tuning"}
 
 
 def load_run_config(run_dir: str | Path) -> TrainRun:

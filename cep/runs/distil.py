@@ -13,7 +13,9 @@ seed. Only the actor's mean changes: its log-std, the critics, the scaffold and 
 
 from __future__ import annotations
 
+import shutil
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -21,6 +23,7 @@ from cep.agents.policies import DeployedSR2L, deterministic_actions
 from cep.runs.config import TrainRun
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.paper import cells_env_kwargs
+from cep.runs.records import BrokenFolder, read_manifest, seal_folder
 
 
 class Labeller:
@@ -65,10 +68,14 @@ def action_loss(pred, target, kind: str):
     return (direction ** 2).sum(1) + (speed ** 2).sum(1)
 
 
-def distil_deployed(student, teacher, cfg: TrainRun) -> dict:
+def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = None) -> dict:
     """Fit ``student``'s actor (an SR2L model, changed in place) to ``teacher``'s deployed policy over
     ``cfg.train.distil_rounds`` DAgger rounds; returns what it did: the labelled states and the fit's mean squared
-    error (summed over the action's two components) in all, and per round before and after its fit; wall time."""
+    error (summed over the action's two components) in all, and per round before and after its fit; wall time.
+
+    ``progress``: a folder where each completed round is sealed (its labels, the actor and the fit's state after
+    it, :class:`Round`); a call that finds rounds there goes on after the last one, as the uninterrupted call would.
+    """
     import torch
 
     start, train = time.perf_counter(), cfg.train
@@ -77,13 +84,18 @@ def distil_deployed(student, teacher, cfg: TrainRun) -> dict:
     draw = np.random.default_rng(cfg.seed)  # each episode's cell
     batches = torch.Generator().manual_seed(cfg.seed)  # the fit's batches
     optimizer = torch.optim.Adam([*actor.latent_pi.parameters(), *actor.mu.parameters()], lr=train.distil_lr)
-    observations, labels, next_seed, rounds = [], [], train.distil_seed, []
+    observations, labels, next_seed, rounds, walls = [], [], train.distil_seed, [], []
+    for done in completed_rounds(progress):
+        observations.append(done.observations)
+        labels.append(done.labels)
+        next_seed, rounds, walls = done.restore(actor, optimizer, draw, batches)
 
     def fit_error(x, y) -> float:
         with torch.no_grad():
             return float(((actor_mean(actor, x) - y) ** 2).sum(1).mean())
 
-    for round_ in range(train.distil_rounds):
+    for round_ in range(len(rounds), train.distil_rounds):
+        round_start = time.perf_counter()
         labeller = Labeller(DeployedSR2L(teacher), student, play_teacher=round_ == 0)
         drawn = draw.integers(0, len(cells), train.distil_episodes)
         for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
@@ -91,8 +103,8 @@ def distil_deployed(student, teacher, cfg: TrainRun) -> dict:
             if n:
                 run_episodes(env_kwargs, labeller, seed_bank(next_seed, n), cfg.eval.batch)
                 next_seed += n
-        observations += labeller.observations
-        labels += labeller.labels
+        observations.append(np.concatenate(labeller.observations))
+        labels.append(np.concatenate(labeller.labels))
         x = torch.as_tensor(np.concatenate(observations), device=student.device)
         y = torch.as_tensor(policy.scale_action(np.concatenate(labels)), dtype=torch.float32, device=student.device)
         before = fit_error(x, y)
@@ -105,6 +117,65 @@ def distil_deployed(student, teacher, cfg: TrainRun) -> dict:
                 loss.backward()
                 optimizer.step()
         rounds.append({"states": len(x), "mse_before": round(before, 6), "mse": round(fit_error(x, y), 6)})
+        walls.append(round(time.perf_counter() - round_start, 2))
+        if progress is not None:
+            Round(round_, observations[-1], labels[-1]).seal(progress, actor, optimizer, draw, batches, next_seed,
+                                                              rounds, walls)
     return {"rounds": train.distil_rounds, "states": rounds[-1]["states"] if rounds else 0,
-            "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds,
-            "wall_s": round(time.perf_counter() - start, 2)}
+            "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds, "rounds_wall_s": walls,
+            "wall_s": round(sum(walls), 2), "segment_wall_s": round(time.perf_counter() - start, 2)}
+
+
+class Round:
+    """One completed DAgger round as sealed on disk (``<progress>/round_<k>/``, :func:`cep.runs.records.seal_folder`):
+    its labelled states, and the actor, the fit's optimizer, the cell draw's and the batches' generators, the next
+    seed and the per-round records after it."""
+
+    LABELS, STATE = "labels.npz", "state.pt"
+
+    def __init__(self, index: int, observations: np.ndarray, labels: np.ndarray, folder: Path | None = None):
+        self.index, self.observations, self.labels, self.folder = index, observations, labels, folder
+
+    def seal(self, progress: Path, actor, optimizer, draw, batches, next_seed: int, rounds: list[dict],
+             walls: list[float]) -> Path:
+        import torch
+
+        progress.mkdir(parents=True, exist_ok=True)
+        tmp = progress / f".round_{self.index}.partial"
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        tmp.mkdir()
+        np.savez(tmp / self.LABELS, observations=self.observations, labels=self.labels)
+        torch.save({"latent_pi": actor.latent_pi.state_dict(), "mu": actor.mu.state_dict(),
+                    "optimizer": optimizer.state_dict(), "draw": draw.bit_generator.state,
+                    "batches": batches.get_state(), "next_seed": next_seed, "rounds": rounds, "walls": walls},
+                   tmp / self.STATE)
+        return seal_folder(tmp, progress / f"round_{self.index}", (self.LABELS, self.STATE), round=self.index)
+
+    def restore(self, actor, optimizer, draw, batches) -> tuple[int, list[dict], list[float]]:
+        """Put the actor and the fit's state back as they were after this round; (next seed, per-round records,
+        per-round wall times)."""
+        import torch
+
+        state = torch.load(self.folder / self.STATE, weights_only=False)  # written by seal(), not a foreign file
+        actor.latent_pi.load_state_dict(state["latent_pi"])
+        actor.mu.load_state_dict(state["mu"])
+        optimizer.load_state_dict(state["optimizer"])
+        draw.bit_generator.state = state["draw"]
+        batches.set_state(state["batches"])
+        return state["next_seed"], state["rounds"], state["walls"]
+
+
+def completed_rounds(progress: Path | None) -> list[Round]:
+    """The rounds sealed in ``progress``, from round 0 up to the first that is missing or broken (a round broken
+    by a crash is played again)."""
+    out = []
+    while progress is not None:
+        folder = progress / f"round_{len(out)}"
+        try:
+            read_manifest(folder)
+        except BrokenFolder:
+            break
+        with np.load(folder / Round.LABELS) as saved:
+            out.append(Round(len(out), saved["observations"], saved["labels"], folder))
+    return out

@@ -7,6 +7,7 @@ episode ``k`` (the k-th seed), for frames (``env.render()``) or sensor snapshots
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from typing import Callable, Optional, Sequence
 
@@ -102,3 +103,34 @@ def run_episodes(env_kwargs: dict, policy: Policy, seeds: Sequence[int], batch: 
 def read_episodes(path) -> list[Episode]:
     """The episodes of an ``episodes.csv`` written by an evaluation."""
     return [Episode(**row) for row in read_rows(path)]
+
+
+class EpisodeDigest:
+    """An ``observe`` hook that hashes everything an episode shows: after the reset and every step, the evader's and
+    every pursuer's position and velocity and the observation, bit for bit, per episode (``digests[k]``, sha256
+    hex). Two runs that play the same episodes give the same digests; any change to a start state, the physics,
+    the sensors or the policy's actions changes them."""
+
+    def __init__(self):
+        self._hashes: dict[int, "hashlib._Hash"] = {}
+
+    def __call__(self, k: int, env: ConfinementEscapeEnv, obs: np.ndarray) -> None:
+        h = self._hashes.setdefault(k, hashlib.sha256())
+        for array in (env.evader_position, env.pursuer_positions, env.pursuer_velocities, obs):
+            h.update(np.ascontiguousarray(array).tobytes())
+
+    @property
+    def digests(self) -> list[str]:
+        return [self._hashes[k].hexdigest() for k in sorted(self._hashes)]
+
+    def combined(self) -> str:
+        """One sha256 over every episode's digest, in seed order."""
+        return hashlib.sha256("".join(self.digests).encode()).hexdigest()
+
+
+def episodes_digest(env_kwargs: dict, policy: Policy, seeds: Sequence[int], batch: int = 64) -> str:
+    """The combined :class:`EpisodeDigest` of ``policy`` playing one episode per seed: equal digests, equal
+    episodes."""
+    digest = EpisodeDigest()
+    run_episodes(env_kwargs, policy, seeds, batch, observe=digest)
+    return digest.combined()

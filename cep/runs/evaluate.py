@@ -1,4 +1,4 @@
-"""Monte-Carlo evaluation on a paired seed bank: episode k starts from ``reset(seed=seed + k)`` for every agent.
+"""Monte-Carlo evaluation on a paired seed bank: episode k starts from ``reset(seed=first + k)`` for every agent.
 
     python -m cep.evaluate model=outputs/.../<run>                     # an SR2L run, deployed (actor + scaffold)
     python -m cep.evaluate model=outputs/.../<run> eval.policy=actor   # its actor alone
@@ -31,6 +31,7 @@ import numpy as np
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
 from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, hydra_entry, load_run_config, \
     precheck
+from cep.runs.banks import bank_name
 from cep.runs.episodes import Episode, run_episodes, seed_bank
 from cep.runs.records import write_json, write_rows
 from cep.runs.stats import wilson_interval
@@ -64,11 +65,12 @@ def evaluate_policy(policy: Policy, cfg: Config, env_kwargs: dict,
     """Play ``cfg.eval.episodes`` episodes of the seed bank: the result, in the one schema of
     ``evaluation.json`` (``metrics.json`` adds the training record), and the episodes."""
     start = time.perf_counter()
-    episodes = run_episodes(env_kwargs, policy, seed_bank(cfg.eval.seed, cfg.eval.episodes), cfg.eval.batch)
+    first = cfg.eval.first_seed
+    episodes = run_episodes(env_kwargs, policy, seed_bank(first, cfg.eval.episodes), cfg.eval.batch)
     return {"agent": cfg.agent.name, "policy": policy.label, "model": model,
             "cell": {"pursuers": cfg.pursuers, "speed_ratio": cfg.speed_ratio, "sensing_ratio": cfg.sensing_ratio,
                      "arena": cfg.arena.spec()},
-            "seed_bank": {"first_seed": cfg.eval.seed, "episodes": cfg.eval.episodes},
+            "seed_bank": {"name": bank_name(first), "first_seed": first, "episodes": cfg.eval.episodes},
             "metrics": summarise(episodes), "wall_s": round(time.perf_counter() - start, 2),
             "env": env_kwargs}, episodes
 

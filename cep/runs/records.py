@@ -1,11 +1,13 @@
-"""Run records on disk: csv tables of rows (episodes, evaluations) read back with their types, and json files and
-models written atomically."""
+"""Run records on disk: csv tables of rows (episodes, evaluations) read back with their types; json files, models
+and copies written atomically; folders sealed by a manifest, so that a set of files is complete or absent."""
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
+import shutil
 from pathlib import Path
 from typing import Sequence
 
@@ -63,3 +65,76 @@ def save_model(model, path: str | Path) -> Path:
     model.save(tmp)
     os.replace(tmp, path)
     return path
+
+
+def copy_file(source: str | Path, path: str | Path) -> Path:
+    """``source`` copied to ``path`` through a temporary file renamed into place (a crash leaves the previous file)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    shutil.copyfile(source, tmp)
+    os.replace(tmp, path)
+    return path
+
+
+def sha256_file(path: str | Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+#: the last file of a sealed folder: each file's size and sha256
+MANIFEST = "MANIFEST.json"
+
+
+class BrokenFolder(Exception):
+    """A sealed folder that is not a complete, intact set (the message says why)."""
+
+
+def _fsync(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def seal_folder(tmp: Path, final: Path, names: Sequence[str], **fields) -> Path:
+    """The files ``names`` of the folder ``tmp`` flushed to disk, a manifest of their sizes and sha256 (with
+    ``fields``) written last, and ``tmp`` renamed to ``final`` (replacing it): a crash at any moment leaves the old
+    ``final`` or the new one, whole."""
+    files = {}
+    for name in names:
+        _fsync(tmp / name)
+        files[name] = {"bytes": (tmp / name).stat().st_size, "sha256": sha256_file(tmp / name)}
+    (tmp / (MANIFEST + ".tmp")).write_text(json.dumps({**fields, "files": files}, indent=2))
+    _fsync(tmp / (MANIFEST + ".tmp"))
+    os.replace(tmp / (MANIFEST + ".tmp"), tmp / MANIFEST)  # last: from here on the set is complete
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
+    return final
+
+
+def read_manifest(folder: Path, required: Sequence[str] = (), allowed: Sequence[str] | None = None) -> dict:
+    """The manifest of a sealed folder whose every file matches it, naming every one of ``required`` and nothing
+    beyond ``allowed`` (when given); :class:`BrokenFolder` saying what is wrong."""
+    try:
+        manifest = json.loads((folder / MANIFEST).read_text())
+    except FileNotFoundError:
+        raise BrokenFolder(f"{MANIFEST} missing (an interrupted write)") from None
+    except (OSError, ValueError) as err:
+        raise BrokenFolder(f"{MANIFEST} unreadable: {err}") from None
+    if not isinstance(manifest, dict) or not isinstance(manifest.get("files"), dict) or \
+            not set(required) <= set(manifest["files"]) <= set(allowed if allowed is not None else manifest["files"]):
+        raise BrokenFolder(f"{MANIFEST} is not a complete manifest of {', '.join(required) or 'its files'}")
+    for name, entry in manifest["files"].items():
+        path = folder / name
+        if not path.is_file():
+            raise BrokenFolder(f"{name} missing")
+        if not isinstance(entry, dict) or path.stat().st_size != entry.get("bytes"):
+            raise BrokenFolder(f"{name} has {path.stat().st_size} bytes, the manifest says {entry.get('bytes')}")
+        if sha256_file(path) != entry.get("sha256"):
+            raise BrokenFolder(f"{name} differs from the manifest's sha256")
+    return manifest

@@ -1,7 +1,7 @@
 """The run's model chosen by validation (``train.select_every``): every N episodes the actor alone plays the
 selection's cells on a seed bank of its own (``train.select_seed``, disjoint from the evaluation's), and the best
-snapshot so far is kept as ``model_selected.zip`` (and in each checkpoint); at the end it becomes the run's
-``model.zip`` and the last snapshot ``model_last.zip``. SB3's ``EvalCallback(best_model_save_path=...)`` does the same on one env.
+snapshot so far is kept as ``model_selected.zip`` (and in each checkpoint); at the end the final checkpoint's copy
+becomes the run's ``model.zip`` and the last snapshot ``model_last.zip`` (:mod:`cep.runs.train`). SB3's ``EvalCallback(best_model_save_path=...)`` does the same on one env.
 
 The score is the escape rate over all the selection's episodes (each cell weighs the same), ties broken by the
 mean reward per step; a later snapshot replaces the best only when strictly better. Every snapshot sees the same
@@ -11,7 +11,6 @@ deterministic action, so a run trains exactly as it would without it (tests/test
 
 from __future__ import annotations
 
-import os
 import shutil
 from pathlib import Path
 
@@ -89,12 +88,6 @@ class Selection:
         if (ckpt / SELECTED_MODEL).is_file():
             shutil.copyfile(ckpt / SELECTED_MODEL, Path(run_dir) / SELECTED_MODEL)
         return cls(cfg, run_dir, rows)
-
-    def finish(self) -> None:
-        """The run's ``model.zip`` (the last snapshot, just saved and checkpointed) becomes ``model_last.zip``; the
-        selected snapshot becomes ``model.zip``."""
-        os.replace(self.run_dir / "model.zip", self.run_dir / LAST_MODEL)
-        os.replace(self.run_dir / SELECTED_MODEL, self.run_dir / "model.zip")
 
 
 def _score(row: dict) -> tuple[float, float]:

@@ -1,5 +1,6 @@
-"""What a training run changes about the env it learns in, and only there: capture penalties tied to the horizon,
-and the Table 1 cells drawn per episode. Evaluations always play the plain env and report its own reward.
+"""What a training run changes about the env it learns in, and only there: the start state of each episode (the
+run's training bank), capture penalties tied to the horizon, and the Table 1 cells drawn per episode. Evaluations
+always play the plain env and report its own reward.
 
 Why a capture penalty tied to the horizon: every reward is a regret (<= 0), so with a discount near 1 an early
 capture, which ends the stream of regrets, looks better than a long escape (IAC at gamma = 0.99 learned to be
@@ -18,7 +19,11 @@ import gymnasium as gym
 import numpy as np
 
 import cep
+from cep.runs.banks import training_start
 from cep.sim.reward import time_factor
+
+#: the stream of a reset seed that draws a cell of a CellMixture (the env's own start state uses the seed itself)
+CELL_DRAW_STREAM = 1
 
 
 def horizon_penalty(t: int, gamma: float, t_max: int, evader_max_speed: float, dt: float) -> float:
@@ -52,8 +57,10 @@ class CapturePenalty(gym.Wrapper):
 
 
 class CellMixture(gym.Wrapper):
-    """One env per cell; each reset draws a cell with the wrapper's own generator, so ``unwrapped`` is the
-    current cell's simulator (SR2L's scaffold reads it) and one policy learns from the whole table."""
+    """One env per cell; each reset draws a cell, so ``unwrapped`` is the current cell's simulator (SR2L's scaffold
+    reads it) and one policy learns from the whole table. A seeded reset draws its cell from that seed (its stream
+    :data:`CELL_DRAW_STREAM`) and starts the cell's env from ``reset(seed=seed)``: the start state an evaluation on
+    that seed meets in that cell. Later unseeded resets go on from that seed's stream, cells and starts alike."""
 
     def __init__(self, cell_kwargs: Sequence[dict], seed: int | None = None):
         self.cells = [gym.make(cep.ENV_ID, **kw) for kw in cell_kwargs]
@@ -65,10 +72,35 @@ class CellMixture(gym.Wrapper):
         self.cell_index = 0
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
-        if seed is not None:  # one seed fixes the draw of cells and every cell's own stream
-            self._rng = np.random.default_rng(seed)
-            for i, cell in enumerate(self.cells):
-                cell.reset(seed=seed * len(self.cells) + i)
+        if seed is not None:
+            self._rng = np.random.default_rng((seed, CELL_DRAW_STREAM))
         self.cell_index = int(self._rng.integers(len(self.cells)))
         self.env = self.cells[self.cell_index]
-        return self.env.reset(options=options)
+        start = seed if seed is not None else int(self._rng.integers(2**63))
+        return self.env.reset(seed=start, options=options)
+
+
+class EpisodeStarts:
+    """The next training episode of a run, shared by its envs: episode k starts from
+    ``reset(seed=training_start(seed, k))`` (cep.runs.banks), k counted in the order the envs reset."""
+
+    def __init__(self, seed: int, next_episode: int = 0):
+        self.seed, self.next_episode = seed, next_episode
+
+    def take(self) -> int:
+        start = training_start(self.seed, self.next_episode)
+        self.next_episode += 1
+        return start
+
+
+class TrainingStarts(gym.Wrapper):
+    """Every reset starts the run's next training episode (:class:`EpisodeStarts`), whatever seed the vector env
+    passes: SB3 seeds it with the run's seed, which has chosen the bank already. So episode k of a run always starts
+    from the same state, and a resumed run replays the episode its checkpoint was about to play."""
+
+    def __init__(self, env: gym.Env, starts: EpisodeStarts):
+        super().__init__(env)
+        self.starts = starts
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        return self.env.reset(seed=self.starts.take(), options=options)

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import json
 import logging
-import os
+import shutil
 import sys
 import time
+import warnings
 from dataclasses import replace
 from datetime import datetime
 from pathlib import Path
@@ -31,7 +32,9 @@ from pathlib import Path
 import gymnasium as gym
 
 import cep
+from cep.agents.buffers import seeded_buffer
 from cep.agents.policies import PlannerPolicy, trained_policy
+from cep.runs.banks import bank_name
 from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
     write_episodes
@@ -39,39 +42,41 @@ from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entr
     quote_override, save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
-from cep.runs.records import save_model, write_json
+from cep.runs.records import copy_file, save_model, sha256_file, write_json
 from cep.runs.paper import table1_cells
-from cep.runs.selection import Selection
-from cep.runs.shaping import CapturePenalty, CellMixture, capture_penalty_function
+from cep.runs.selection import LAST_MODEL, SELECTED_MODEL, Selection
+from cep.runs.shaping import CapturePenalty, CellMixture, EpisodeStarts, TrainingStarts, capture_penalty_function
 
 log = logging.getLogger("cep.train")
 
 
 #: in the run folder with train.distil_rounds: the model as SAC trained it (model.zip is then the distilled one)
 BEFORE_DISTIL = "model_before_distil.zip"
+#: in the run folder with train.distil_rounds: the distillation's completed rounds, then its record (DONE.json)
+DISTIL_DIR = "distil"
 
 
 class Interrupted(Exception):
     """Training stopped by Ctrl-C after its checkpoint was saved."""
 
 
-def make_vec_env(cfg: TrainRun, env_kwargs: dict, seed: int):
-    """The training envs: the run's env (or a Table 1 cell drawn per episode, ``train.cells``), its outcomes
-    logged by a Monitor on the env's own reward, and ``train.capture_penalty`` added after the Monitor."""
+def make_vec_env(cfg: TrainRun, env_kwargs: dict, first_episode: int = 0):
+    """The training envs: the run's env (or a Table 1 cell drawn per episode, ``train.cells``), each episode from
+    the run's training bank starting at episode ``first_episode`` (:class:`cep.runs.shaping.TrainingStarts`), its
+    outcomes logged by a Monitor on the env's own reward, and ``train.capture_penalty`` added after the Monitor."""
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     penalty = training_capture_penalty(cfg)
     cells = [replace(cfg, pursuers=m, speed_ratio=v, sensing_ratio=r).env_kwargs() for v, r, m in training_cells(cfg)]
+    starts = EpisodeStarts(cfg.seed, first_episode)
 
     def factory():
         base = CellMixture(cells) if cells else gym.make(cep.ENV_ID, **env_kwargs)
-        env = Monitor(base, info_keywords=("is_success", "captured", "timed_out"))
+        env = Monitor(TrainingStarts(base, starts), info_keywords=("is_success", "captured", "timed_out"))
         return CapturePenalty(env, penalty) if penalty is not None else env
 
-    venv = DummyVecEnv([factory] * cfg.train.n_envs)
-    venv.seed(seed)
-    return venv
+    return DummyVecEnv([factory] * cfg.train.n_envs)
 
 
 def training_cells(cfg: TrainRun) -> list[tuple[float, float, int]]:
@@ -98,10 +103,15 @@ def build_model(cfg: TrainRun, venv, run_dir: Path | None = None):
     """A fresh SAC (IAC) or SR2L model on ``venv``, logging to ``run_dir/tb`` when given."""
     kwargs = dict(policy="MlpPolicy", env=venv, seed=cfg.seed, device=cfg.device, verbose=0,
                   **cfg.agent.sac.sb3_kwargs())
-    if cfg.agent.name == "sr2l":
+    if cfg.agent.name == "sr2l":  # SR2L chooses its own seeded buffer
         kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.agent.planner.build(),
                       capture_penalty=training_capture_penalty(cfg))
-    model = model_class(cfg)(**kwargs)
+    else:  # IAC's buffer samples with a generator of the run's (cep.agents.buffers), not NumPy's global one
+        kwargs["replay_buffer_class"], kwargs["replay_buffer_kwargs"] = seeded_buffer(
+            cfg.agent.sac.n_steps, cfg.agent.sac.gamma, cfg.seed)
+    with warnings.catch_warnings():  # SB3 warns that n_steps is ignored with a custom buffer: it is passed to it
+        warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
+        model = model_class(cfg)(**kwargs)
     if run_dir is not None:
         _attach_logger(model, run_dir)
     return model
@@ -130,10 +140,13 @@ def train(cfg: TrainRun, run_dir: str | Path) -> dict:
         policy, train_info = PlannerPolicy(cfg.agent.planner.build()), None
     else:
         model, rows, train_info = _train_model(cfg, env_kwargs, run_dir)
+        train_info["episodes"] = len(rows)
         write_episodes(rows, run_dir / "episodes.csv")
         training_curve(rows, run_dir / "training_curve.png",
                        f"{cfg.agent.name.upper()}, {cfg.pursuers} pursuers, seed {cfg.seed}")
         policy = trained_policy(model, cfg.eval.policy)
+    log.info("final evaluation: %s, %d episodes of the %s bank", policy.label, cfg.eval.episodes,
+             bank_name(cfg.eval.first_seed))
     result, _ = evaluate_policy(policy, cfg, env_kwargs, str(run_dir / "model.zip") if train_info else None)
     metrics = {**result, "seed": cfg.seed, "train": train_info}
     write_json(metrics, run_dir / "metrics.json")
@@ -157,13 +170,31 @@ def _finished_metrics(cfg: TrainRun, run_dir: Path) -> dict | None:
 
 
 def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
+    """The run's stages, each of which a resumed run finds done or goes on with: SAC training to the budget (from its
+    newest checkpoint), the trained model kept from the final checkpoint, the distillation (from its last completed
+    round). Returns the model to evaluate, the episode records and the training record."""
+    final, rows, info, selection = _learn(cfg, env_kwargs, run_dir)
+    trained = _keep_trained_model(cfg, run_dir, final, selection)
+    if selection is not None:
+        info["selected"] = {k: selection.best[k] for k in ("episode", "num_timesteps", "escape_rate",
+                                                          "mean_reward_per_step")}
+    model = model_class(cfg).load(trained, device=cfg.device)
+    if cfg.train.distil_rounds:
+        model, info["distil"] = _distil(model, cfg, run_dir)
+    return model, rows, info
+
+
+def _learn(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
+    """SAC training until the episode budget, from the run's newest checkpoint if it has one; (the final
+    checkpoint, the episode records, the training record, the model selection or None)."""
     resuming = has_checkpoint(run_dir)
     if resuming:
         ckpt, state = latest_checkpoint(run_dir)  # the newest complete one; a ConfigError when none is
         rows, evals = load_progress(ckpt)
         selection = Selection.restore(cfg, run_dir, ckpt) if cfg.train.select_every else None
-        # a resumed env cannot replay the interrupted episode's exact future; it starts afresh
-        venv = make_vec_env(cfg, env_kwargs, cfg.seed + 7919 * (len(rows) + 1))
+        if len(rows) >= cfg.train.episodes:  # trained to the budget already: the later stages go on from here
+            return ckpt, rows, _training_record(state, state["num_timesteps"], None, resuming), selection
+        venv = make_vec_env(cfg, env_kwargs, first_episode=len(rows))  # the episode the checkpoint was to play
         extra = {"capture_penalty": training_capture_penalty(cfg)} if cfg.agent.name == "sr2l" else {}
         model = load_model(model_class(cfg), ckpt, venv, device=cfg.device, **extra)
         _attach_logger(model, run_dir)
@@ -173,63 +204,88 @@ def _train_model(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     else:
         rows, evals, earlier = [], [], []
         selection = Selection(cfg, run_dir) if cfg.train.select_every else None
-        model = build_model(cfg, make_vec_env(cfg, env_kwargs, cfg.seed), run_dir)
+        model = build_model(cfg, make_vec_env(cfg, env_kwargs), run_dir)
     start = time.perf_counter()
 
     def segments() -> list[float]:
         """Wall time of each training segment: the earlier ones (from the checkpoint) and this one so far."""
         return [*earlier, round(time.perf_counter() - start, 2)]
 
-    def checkpoint(m) -> Path:
-        return save_checkpoint(m, run_dir, rows, evals, segments(), selection and selection.save_into)
+    def checkpoint(m, walls: list[float] | None = None) -> Path:
+        return save_checkpoint(m, run_dir, rows, evals, walls or segments(), selection and selection.save_into)
 
     prior_steps = int(model.num_timesteps)
     callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - sum(earlier), checkpoint=checkpoint,
                              selection=selection)
-    remaining = cfg.train.episodes - len(rows)
-    if remaining > 0:
-        try:
-            # the episode budget stops training; the step budget is only an upper bound
-            model.learn(total_timesteps=remaining * cfg.env.t_max * cfg.train.n_envs + 1, callback=callback,
-                        reset_num_timesteps=not resuming, log_interval=10**9)
-        except KeyboardInterrupt:
-            checkpoint(model)
-            raise Interrupted(f"interrupted after {len(rows)} episodes; checkpoint saved. "
-                              f"Continue with: python -m cep.train resume={run_dir}") from None
-    if selection is not None and not selection.validated(len(rows)):  # the last snapshot is a candidate too
-        selection.validate(model, len(rows))
-    wall = time.perf_counter() - start
-    save_model(model, run_dir / "model.zip")
-    walls = segments()
-    checkpoint(model)
-    steps = int(model.num_timesteps) - prior_steps
-    info = {"episodes": len(rows), "num_timesteps": int(model.num_timesteps), "wall_s": round(sum(walls), 2),
-            "segments_wall_s": walls, "steps_per_s": round(steps / wall, 1) if wall > 0 else None,
-            "resumed": resuming}
+    try:
+        # the episode budget stops training; the step budget is only an upper bound
+        model.learn(total_timesteps=(cfg.train.episodes - len(rows)) * cfg.env.t_max * cfg.train.n_envs + 1,
+                    callback=callback, reset_num_timesteps=not resuming, log_interval=10**9)
+    except KeyboardInterrupt:
+        checkpoint(model)
+        raise Interrupted(f"interrupted after {len(rows)} episodes; checkpoint saved. "
+                          f"Continue with: python -m cep.train resume={run_dir}") from None
+    _last_update(model)
+    callback.finish()
+    wall, walls = time.perf_counter() - start, segments()
+    final = checkpoint(model, walls)
+    info = _training_record({"segments_wall_s": walls}, int(model.num_timesteps), wall, resuming,
+                            int(model.num_timesteps) - prior_steps)
     if getattr(model, "counterfactuals_stored", 0):  # what counterfactual reflection cost (this segment)
-        info["counterfactual_us_per_step"] = round(1e6 * model.counterfactual_seconds / max(steps, 1), 1)
-    if selection is not None:
-        selection.finish()
-        info["selected"] = {k: selection.best[k] for k in ("episode", "num_timesteps", "escape_rate",
-                                                          "mean_reward_per_step")}
-        model = model_class(cfg).load(run_dir / "model.zip", device=cfg.device)
-    if cfg.train.distil_rounds:
-        info["distil"] = _distil(model, cfg, run_dir)
-    return model, rows, info
+        info["counterfactual_us_per_step"] = round(1e6 * model.counterfactual_seconds / max(info["steps"], 1), 1)
+    return final, rows, info, selection
 
 
-def _distil(model, cfg: TrainRun, run_dir: Path) -> dict:
-    """The trained model's deployed policy copied into its actor (train.distil_rounds); the model as trained stays
-    as ``model_before_distil.zip``, the teacher."""
+def _last_update(model) -> None:
+    """The update SB3 skips after the budget's last step (its loop stops before training on it): made here, so that
+    the final model, and a run whose budget is raised later (``resume=... train.episodes=``), are those of a longer
+    run at the same step. With updates after every step (``agent.sac.train_freq=1``) only."""
+    if model.train_freq.frequency == 1 and model.num_timesteps > model.learning_starts:
+        model.train(gradient_steps=model.gradient_steps, batch_size=model.batch_size)
+
+
+def _training_record(state: dict, num_timesteps: int, wall: float | None, resumed: bool, steps: int = 0) -> dict:
+    """The training part of ``metrics.json``: episodes, steps, the wall time of each segment and in all."""
+    walls = list(state.get("segments_wall_s") or [state.get("wall_s", 0.0)])
+    return {"episodes": None, "num_timesteps": num_timesteps, "wall_s": round(sum(walls), 2),
+            "segments_wall_s": walls, "steps": steps,
+            "steps_per_s": round(steps / wall, 1) if wall else None, "resumed": resumed}
+
+
+def _keep_trained_model(cfg: TrainRun, run_dir: Path, final: Path, selection: Selection | None) -> Path:
+    """The trained model, copied from the final checkpoint to ``model.zip`` (``model_before_distil.zip`` when a
+    distillation follows): the last snapshot, or the one chosen by validation (the last then as ``model_last.zip``).
+    Copies, so a run resumed after this stage makes the same files again."""
+    target = run_dir / (BEFORE_DISTIL if cfg.train.distil_rounds else "model.zip")
+    if selection is None:
+        return copy_file(final / "model.zip", target)
+    copy_file(final / "model.zip", run_dir / LAST_MODEL)
+    copy_file(final / SELECTED_MODEL, target)
+    (run_dir / SELECTED_MODEL).unlink(missing_ok=True)  # the checkpoint holds it
+    return target
+
+
+def _distil(model, cfg: TrainRun, run_dir: Path) -> tuple:
+    """The trained model's deployed policy (``model_before_distil.zip``, the teacher) copied into its actor
+    (train.distil_rounds), each round sealed in ``distil/`` so that a resumed run goes on after the last one; the
+    distilled model becomes ``model.zip``, and ``distil/DONE.json`` records it (the rounds' labels are then
+    dropped). Returns the distilled model and what the distillation did."""
     from cep.runs.distil import distil_deployed
 
-    os.replace(run_dir / "model.zip", run_dir / BEFORE_DISTIL)
+    progress, done = run_dir / DISTIL_DIR, run_dir / DISTIL_DIR / "DONE.json"
+    if done.is_file() and (run_dir / "model.zip").is_file():
+        record = json.loads(done.read_text())
+        if record["model_sha256"] == sha256_file(run_dir / "model.zip"):  # distilled before an interruption
+            return model_class(cfg).load(run_dir / "model.zip", device=cfg.device), record["info"]
     teacher = model_class(cfg).load(run_dir / BEFORE_DISTIL, device=cfg.device)
-    info = distil_deployed(model, teacher, cfg)
+    info = distil_deployed(model, teacher, cfg, progress)
     save_model(model, run_dir / "model.zip")
+    write_json({"info": info, "model_sha256": sha256_file(run_dir / "model.zip")}, done)
+    for folder in progress.glob("round_*"):
+        shutil.rmtree(folder, ignore_errors=True)
     log.info("distilled the deployed policy into the actor: %d rounds, %d labelled states, mse %.4f (%.0f s)",
              info["rounds"], info["states"], info["mse"], info["wall_s"])
-    return info
+    return model, info
 
 
 def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]:
@@ -242,7 +298,8 @@ def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]
         old = load_run_config(run_dir)
     except ConfigError as err:
         raise ConfigError("resume", cfg.resume, f"{err.name}={err.value}: {err.allowed}") from None
-    _, state = latest_checkpoint(run_dir)
+    # a run stopped before its first checkpoint starts again from its config
+    state = latest_checkpoint(run_dir)[1] if has_checkpoint(run_dir) else {"episodes": 0}
     episodes = old.train.episodes
     for item in overrides:
         key, _, value = item.partition("=")

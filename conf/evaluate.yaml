@@ -8,6 +8,7 @@ defaults:
   - agent: sr2l
   - ratios: null
   - experiment: null
+  - sweep: null
   - debug: null
   - override hydra/help: cep_evaluate
 

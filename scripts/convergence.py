@@ -9,7 +9,7 @@ several seeds, then the reward-per-episode band figure and the episodes each nee
         --sr2l-overrides agent.scaffold.store_action=executed agent.scaffold.reward=env -- \
         agent.sac.gamma=0.95 train.capture_penalty=horizon train.cells=table1   # the long-horizon formulation
 
-Runs go through Hydra multiruns of ``cep.train`` with ``experiment=convergence`` (the actor alone is
+Runs go through Hydra multiruns of ``cep.train`` with ``experiment=study/convergence`` (the actor alone is
 evaluated every 25 episodes on 100 seeds) into ``<out>/<agent>/seed<k>``; re-running skips finished
 runs and resumes interrupted ones. Writes ``<out>/convergence.json`` and ``fig5_*.png``.
 """
@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def run_sweep(agent: str, seeds: list[int], episodes: int, out: Path, jobs: int, overrides: list[str]) -> None:
     cmd = [sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}",
-           "experiment=convergence", f"agent={agent}", "seed=" + ",".join(map(str, seeds)),
+           "experiment=study/convergence", f"agent={agent}", "seed=" + ",".join(map(str, seeds)),
            f"train.episodes={episodes}", "train.progress_bar=false",
            f"hydra.sweep.dir={out / agent}", "hydra.sweep.subdir=seed${seed}", *overrides]
     print("+", " ".join(cmd), flush=True)

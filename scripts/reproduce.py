@@ -10,9 +10,9 @@
 Steps (each skipped when its results exist, so an interrupted reproduction continues), ``--jobs`` at a time,
 each as soon as the training it needs has finished (:mod:`cep.runs.scheduler`):
 1. train SR2L and IAC on the default environment (``cep.train``) into ``<work>/<agent>_seed<k>``;
-2. Table 1: ``cep.evaluate -m experiment=table1`` for each policy and seed into
+2. Table 1: ``cep.evaluate -m sweep=table1`` for each policy and seed into
    ``<work>/table1/<label>/seed<k>`` (PFM, which learns nothing, once into ``<work>/table1/pfm``);
-3. generalisation: ``cep.evaluate -m experiment=generalisation`` for SR2L (the first seed) and PFM;
+3. generalisation: ``cep.evaluate -m sweep=generalisation`` for SR2L (the first seed) and PFM;
 4. the report in ``<report>``: table1.md/csv (a row per policy, seed and cell), default_cell.md,
    generalisation.md, figures, timing.json, commands.md.
 """
@@ -104,13 +104,13 @@ def reproduction_steps(args, runs: dict, policies: dict, work: Path, report: Pat
     for (label, seed), chosen in sorted(policies.items(), key=lambda item: slowest_first.index(item[0][0])):
         trained = () if seed is None else (f"train_{'iac' if label == 'iac' else 'sr2l'}_seed{seed}",)
         steps.append(Step(f"table1_{label}" + ("" if seed is None else f"_seed{seed}"), cep(
-            "cep.evaluate", "-m", "experiment=table1", *chosen, *sequential,
+            "cep.evaluate", "-m", "sweep=table1", *chosen, *sequential,
             f"hydra.sweep.dir={sweep_dir(work, label, seed)}"), trained))
     first = args.seeds[0]
     for label, seed in (("sr2l", first), ("pfm", None)):
         trained = () if seed is None else (f"train_sr2l_seed{seed}",)
         steps.append(Step(f"generalisation_{label}", cep(
-            "cep.evaluate", "-m", "experiment=generalisation", *policies[label, seed], *sequential,
+            "cep.evaluate", "-m", "sweep=generalisation", *policies[label, seed], *sequential,
             f"hydra.sweep.dir={work / 'generalisation' / label}"), trained))
     steps.append(Step("episode_figures", episode_figures_of(runs["sr2l", first], report), (f"train_sr2l_seed{first}",)))
     return steps

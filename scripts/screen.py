@@ -1,7 +1,7 @@
 """Screen SR2L variants (long-horizon, counterfactual, distilled) on the cells where they differ.
 
     python scripts/screen.py --variant paper --variant cf4 agent.scaffold.counterfactuals=4 \\
-        --variant long_horizon experiment=long_horizon --episodes 300 --seeds 0 --eval-episodes 300
+        --variant long_horizon experiment=study/long_horizon --episodes 300 --seeds 0 --eval-episodes 300
 
 Each variant is a label and its ``cep.train`` overrides (one config value per idea). Each run trains
 ``--episodes`` episodes into ``<out>/<label>_seed<k>``, then ``cep.evaluate`` plays the actor alone and

@@ -14,12 +14,27 @@ from cep.runs.config import CONF_DIR, ConfigError, EvaluateRun, TrainRun, check_
     save_run_config
 from cep.sim.env import ConfinementEscapeEnv
 
-#: the experiments made for cep.evaluate; every other one is a training experiment
-EVALUATE_EXPERIMENTS = {"table1", "generalisation"}
-
-
 def options(group):
-    return sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    """The options of a config group, nested ones as Hydra names them (``ablation/beta10``)."""
+    return sorted(str(p.relative_to(CONF_DIR / group).with_suffix("")) for p in (CONF_DIR / group).rglob("*.yaml"))
+
+
+def _flat(node, prefix=""):
+    out = {}
+    for key, value in node.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _changed(cfg, against):
+    """The dotted keys whose values differ between two typed run configs."""
+    from dataclasses import asdict
+
+    a, b = _flat(asdict(cfg)), _flat(asdict(against))
+    return {k for k in a if a[k] != b[k]}
 
 
 @pytest.mark.parametrize("arena", [a for a in options("arena") if a != "file"])
@@ -37,34 +52,57 @@ def test_the_file_arena_needs_a_path_and_reads_it(tmp_path, compose):
     assert cfg.env_kwargs()["arena"] == {"kind": "file", "path": str(wkt)}
 
 
-@pytest.mark.parametrize("group", ["agent", "ratios", "experiment", "debug"])
-def test_every_option_of_every_group_composes_with_its_entry_point(group, compose):
+@pytest.mark.parametrize("group", ["agent", "ratios", "experiment", "debug", "sweep"])
+def test_every_option_of_every_group_composes_with_its_entry_point(group, compose, compose_raw):
     assert options(group), f"conf/{group} is empty"
     for name in options(group):
-        entry = "evaluate" if group == "experiment" and name in EVALUATE_EXPERIMENTS else "train"
+        # a sweep is what cep.evaluate -m plays; an experiment is what cep.train trains: told apart by their group
+        entry = "evaluate" if group == "sweep" else "train"
         cfg = compose(f"{group}={name}", entry=entry)
         assert isinstance(cfg, TrainRun if entry == "train" else EvaluateRun), name
+        if group == "sweep":
+            assert compose_raw(f"sweep={name}", entry="evaluate", hydra=True).hydra.sweeper.params, name
+
+
+def test_the_experiments_are_grouped_by_purpose_and_none_is_a_no_op(compose):
+    names = options("experiment")
+    assert {n.split("/")[0] for n in names} == {"paper", "ablation", "study"}, names
+    default = compose()
+    for name in names:
+        assert _changed(compose(f"experiment={name}"), default), f"experiment={name} changes nothing"
+
+
+def test_an_ablation_turns_one_knob_against_the_default_or_the_ablation_it_names(compose):
+    default = compose()
+    for name in (n for n in options("experiment") if n.startswith("ablation/")):
+        text = (CONF_DIR / "experiment" / f"{name}.yaml").read_text()
+        base = next((b for b in options("experiment") if f"  - {b}\n" in text), None)
+        against = compose(f"experiment={base}") if base else default
+        changed = {k for k in _changed(compose(f"experiment={name}"), against)}
+        idea = {k.rpartition(".")[0] for k in changed}  # one knob: one section's values of one idea
+        assert len(changed) <= 2 and len(idea) == 1, (name, changed)
 
 
 def test_experiments_override_the_agent_group_rather_than_its_name():
-    for path in (CONF_DIR / "experiment").glob("*.yaml"):
+    for path in (CONF_DIR / "experiment").rglob("*.yaml"):
         data = yaml.safe_load(path.read_text()) or {}
         assert "name" not in data.get("agent", {}), f"{path.name} re-sets agent.name; override /agent instead"
-        if "scaffold" in data.get("agent", {}):
-            assert "override /agent: sr2l" in data.get("defaults", []) or \
-                {"override /agent": "sr2l"} in data.get("defaults", []), path.name
+        if "scaffold" in data.get("agent", {}):  # directly or through the experiment it builds on
+            defaults = data.get("defaults", [])
+            assert {"override /agent": "sr2l"} in defaults or any(
+                isinstance(d, str) and d.split("/")[0] in ("paper", "ablation", "study") for d in defaults), path.name
 
 
 def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
-    assert compose("experiment=ablation_beta10").agent.scaffold.beta == 10.0
+    assert compose("experiment=ablation/beta10").agent.scaffold.beta == 10.0
     with pytest.raises(ConfigError, match="agent.scaffold.beta=10.0: SR2L's scaffold; agent=iac has none"):
-        compose("agent=iac", "experiment=ablation_beta10")  # the command line's agent wins over the experiment's
+        compose("agent=iac", "experiment=ablation/beta10")  # the command line's agent wins over the experiment's
     with pytest.raises(ConfigError, match="agent.scaffold.comparator='critic'"):
         compose("agent=pfm", "agent.scaffold.comparator=critic")
 
 
 def test_the_default_sr2l_is_distilled_and_the_paper_experiment_restores_algorithm_1(compose):
-    default, paper, distilled = compose("agent=sr2l"), compose("experiment=paper"), compose("experiment=distilled")
+    default, paper = compose("agent=sr2l"), compose("experiment=paper/algorithm1")
     assert (default.env.observation, default.agent.scaffold.imitate, default.agent.sac.net_arch,
             default.agent.scaffold.lookahead, default.train.episodes) == ("channels", 1.0, [256, 256], 2, 100)
     assert default.env.observation_size == 2 * 72 + 1 and paper.env.observation_size == 72
@@ -74,13 +112,10 @@ def test_the_default_sr2l_is_distilled_and_the_paper_experiment_restores_algorit
     paper.env.observation, paper.agent.scaffold.imitate, paper.agent.sac.net_arch, paper.agent.scaffold.lookahead = (
         "channels", 1.0, [256, 256], 2)
     assert paper == default  # the four values and nothing else
-    assert distilled.train.episodes == 300
-    distilled.train.episodes = 100
-    assert distilled == default
-    across = compose("experiment=distilled_table1")
-    assert across.train.cells == "table1" and across.train.episodes == 300
-    across.train.cells, across.train.episodes = "default", 100
-    assert across == default
+    actor = compose("experiment=study/actor_alone")
+    assert _changed(actor, default) == {"agent.scaffold.imitate_on", "train.episodes", "train.cells",
+                                        "train.distil_rounds", "train.distil_loss"}
+    assert (actor.train.distil_rounds, actor.train.distil_episodes, actor.train.distil_loss) == (4, 500, "direction")
 
 
 def test_iac_shares_the_observation_and_nets_and_has_no_imitation(compose):
@@ -93,7 +128,7 @@ def test_iac_shares_the_observation_and_nets_and_has_no_imitation(compose):
 def test_the_table1_sweep_is_the_papers_grid(compose_raw):
     from cep.analysis.report import paper_table1
 
-    cfg = compose_raw("experiment=table1", entry="evaluate", hydra=True)
+    cfg = compose_raw("sweep=table1", entry="evaluate", hydra=True)
     params = cfg.hydra.sweeper.params
     pursuers = [int(m) for m in params.pursuers.split(",")]
     ratios = [compose_raw(f"ratios={r}", entry="evaluate") for r in params.ratios.split(",")]
@@ -247,3 +282,30 @@ def test_the_launcher_configs_compose(launcher, target, compose_raw):
     assert cfg.hydra.launcher._target_.endswith(target)
     if launcher == "slurm":
         assert cfg.hydra.launcher.cpus_per_task == 1 and cfg.hydra.launcher.timeout_min == 120
+
+
+def test_one_set_of_defaults_for_the_env_the_learner_and_the_run():
+    """gymnasium.make, SR2L built in Python and python -m cep.train agree on every value they share."""
+    import gymnasium as gym
+
+    import cep
+    from cep.agents.planner import PotentialField
+    from cep.agents.sr2l import SR2L
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    run = TrainRun()
+    made, from_run = gym.make(cep.ENV_ID).unwrapped, ConfinementEscapeEnv(**run.env_kwargs())
+    shared = ("n_pursuers", "evader_max_speed", "pursuer_speed_range", "pursuer_sensing_range", "evader_sensing_radius",
+              "dt", "t_max", "capture_radius", "pursuer_radius", "n_rays", "ray_frame", "observation", "lidar_weight",
+              "boundary_weight", "k_s", "max_boundary_distance", "reward_params", "observation_space")
+    assert {k: getattr(made, k) for k in shared} == {k: getattr(from_run, k) for k in shared}
+    assert made.arena.polygon.equals(from_run.arena.polygon) and made.observation == "channels"
+    model = SR2L("MlpPolicy", DummyVecEnv([lambda: gym.make(cep.ENV_ID)]))
+    sac = run.agent.sac
+    assert {k: getattr(model, k) for k in ("learning_rate", "buffer_size", "batch_size", "gamma", "tau",
+                                           "learning_starts", "gradient_steps", "n_steps")} == \
+        {k: getattr(sac, k) for k in ("learning_rate", "buffer_size", "batch_size", "gamma", "tau", "learning_starts",
+                                      "gradient_steps", "n_steps")}
+    assert model.train_freq.frequency == sac.train_freq and model.ent_coef == sac.ent_coef
+    assert model.policy.net_arch == sac.net_arch == [256, 256]
+    assert model.scaffold == run.agent.scaffold and model.planner == PotentialField() == run.agent.planner.build()

@@ -229,7 +229,7 @@ def test_imitation_on_every_step_remembers_the_comparators_choice_for_each_env_a
 
 
 def test_without_imitation_nothing_is_remembered():
-    model = small_sr2l(Scaffold())
+    model = small_sr2l(Scaffold(imitate=0.0))
     model.learn(total_timesteps=100)
     assert model._imitation_count == 0 and model._imitation_obs.shape[0] == 1
 
@@ -250,14 +250,14 @@ def test_bad_counterfactual_and_imitation_settings_are_refused_by_name(field, va
 def test_imitation_target_without_imitation_is_refused():
     with pytest.raises(ParameterError,
                        match=r"imitate_on=.every_step.: chooses what the distillation copies: it needs imitate > 0"):
-        Scaffold(imitate_on="every_step").check()
+        Scaffold(imitate=0.0, imitate_on="every_step").check()
 
 
 def test_dagger_without_imitation_is_refused():
     # the actor would just act alone on some steps, and the labels it exists for would go nowhere
     with pytest.raises(ParameterError,
                        match=r"dagger=0.5: labels take-overs for the distillation: it needs imitate > 0"):
-        Scaffold(dagger=0.5).check()
+        Scaffold(imitate=0.0, dagger=0.5).check()
 
 
 def test_the_config_names_the_key_and_refuses_it_for_iac(compose):

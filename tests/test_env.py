@@ -240,10 +240,10 @@ def test_info_counts_and_distances(make_env, still_pursuer):
 
 
 def test_heading_frame_rotates_the_rays(make_env):
-    env = make_env(n_pursuers=0, ray_frame="heading", n_rays=4)
+    env = make_env(n_pursuers=0, ray_frame="heading", n_rays=4, observation="state")
     env.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs, *_ = env.step(np.array([0.0, 1.0], dtype=np.float32))  # heading north: ray 0 points north
-    world = make_env(n_pursuers=0, n_rays=4)
+    world = make_env(n_pursuers=0, n_rays=4, observation="state")
     world.reset(seed=0, options={"evader": [0.0, 50.0]})
     obs_w, *_ = world.step(np.array([0.0, 1.0], dtype=np.float32))
     np.testing.assert_allclose(obs, np.roll(obs_w, -1), atol=1e-6)
@@ -252,7 +252,7 @@ def test_heading_frame_rotates_the_rays(make_env):
 def test_channels_observation_holds_the_two_sensors_and_the_time_factor_unsummed(make_env, still_pursuer):
     # env.observation=channels (beyond the paper): (D_l, D_b, t_f); the dynamics are those of the paper's state
     start = {"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0)]}
-    channels, state = make_env(n_rays=8, observation="channels"), make_env(n_rays=8)
+    channels, state = make_env(n_rays=8), make_env(n_rays=8, observation="state")  # the default: channels
     obs_c, _ = channels.reset(seed=0, options=start)
     obs_s, _ = state.reset(seed=0, options=start)
     assert obs_c.shape == (17,) and obs_c[0] == pytest.approx(9.0 / 15.0)  # ray 0 (east): z = 10 - its 1 m radius

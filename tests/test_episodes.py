@@ -65,7 +65,8 @@ def test_batching_does_not_change_results():
 
 def test_observe_sees_the_reset_and_every_step_and_the_planner_steps_are_counted():
     seen = []
-    episodes = run_episodes({"n_pursuers": 0, "t_max": 7}, PlannerEveryOtherStep(), [3, 4], batch=2,
+    episodes = run_episodes({"n_pursuers": 0, "t_max": 7, "observation": "state"}, PlannerEveryOtherStep(), [3, 4],
+                            batch=2,
                             observe=lambda k, env, obs: seen.append((k, env.t, float(obs[0]))))
     assert [e.steps for e in episodes] == [7, 7] and all(e.timed_out for e in episodes)
     assert sorted(t for k, t, _ in seen if k == 0) == list(range(8))  # t = 0 after the reset, then 1..7

@@ -83,7 +83,7 @@ def test_a_start_region_without_room_for_pursuers_fails_at_start_up(tmp_path, co
 
 @pytest.mark.slow
 def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_path, root):
-    cmd = [sys.executable, "-m", "cep.evaluate", "-m", "experiment=table1", "agent=pfm",
+    cmd = [sys.executable, "-m", "cep.evaluate", "-m", "sweep=table1", "agent=pfm",
            "hydra/launcher=local_cluster", "pursuers=10", "ratios=v1_r1,v2_r2", "eval.episodes=4",
            f"hydra.sweep.dir={tmp_path}"]
     proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)

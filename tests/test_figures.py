@@ -8,8 +8,8 @@ from cep.sim.reward import state, time_factor
 
 
 def test_a_recorded_episode_has_its_frames_and_the_snapshot_the_agent_saw():
-    recorded = record_episode({"n_pursuers": 20}, PlannerPolicy(PotentialField()), seed=1_000_003,
-                              snapshot_steps=(0, 10))
+    recorded = record_episode({"n_pursuers": 20, "observation": "state"}, PlannerPolicy(PotentialField()),
+                              seed=1_000_003, snapshot_steps=(0, 10))
     episode = recorded["episode"]
     assert len(recorded["frames"]) == episode.steps + 1
     snap = recorded["snapshots"][10]

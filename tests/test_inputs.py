@@ -265,7 +265,7 @@ def test_a_multirun_is_checked_job_by_job_before_any_starts():
     train.check_command(["seed=0,1", "debug=smoke"], multirun=True)
     err = _refusal_multi(["pursuers=10,100000", "debug=smoke"])
     assert err.name == "pursuers" and err.value == 100000
-    err = _refusal_multi(["experiment=table1", "agent=pfm", "eval.seed=4294967000"], entry="evaluate")
+    err = _refusal_multi(["sweep=table1", "agent=pfm", "eval.seed=4294967000"], entry="evaluate")
     assert err.name == "eval.seed"
 
 

@@ -27,11 +27,11 @@ def imported_floors(path: Path) -> set[str]:
     return found
 
 
-def test_every_module_lives_on_a_floor_or_is_a_thin_alias():
+def test_every_module_lives_on_a_floor_or_is_a_thin_entry_point():
     top = {p.stem for p in PACKAGE.glob("*.py")}
-    assert top == {"__init__", "env", "planner", "sr2l", "train", "evaluate", "rollout"}
+    assert top == {"__init__", "train", "evaluate", "rollout"}  # the python -m commands; no deprecated aliases
     for name in top - {"__init__"}:
-        assert len((PACKAGE / f"{name}.py").read_text().splitlines()) <= 12, f"cep/{name}.py is more than an alias"
+        assert len((PACKAGE / f"{name}.py").read_text().splitlines()) <= 12, f"cep/{name}.py is more than an entry"
 
 
 def test_imports_point_down_only():

@@ -62,10 +62,40 @@ def test_the_planner_and_an_actor_alone_never_report_a_planner_choice(make_env, 
 def test_the_lean_deterministic_actions_equal_sb3_predict_bit_for_bit(algorithm):
     model = algorithm("MlpPolicy", venv(), policy_kwargs={"net_arch": [32, 32]}, seed=3)
     obs = np.random.default_rng(0).uniform(-2, 2, (64,) + model.observation_space.shape)
-    for batch in (obs[:1], obs.astype(np.float32)):  # one env and a batch; float64 and float32 observations
+    for batch in (obs[:4], obs.astype(np.float32)):  # float64 and float32 observations, batches of 4 rows or more
         expected = model.predict(batch, deterministic=True)[0]
         np.testing.assert_array_equal(deterministic_actions(model, batch), expected)
     assert np.abs(expected).max() < 1 and len(np.unique(expected)) > 100  # real, unsaturated actions compared
+
+
+@pytest.fixture
+def one_torch_thread():
+    """One torch thread, as every run and evaluation uses by default (``torch_threads``)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)
+
+
+@pytest.mark.parametrize("net_arch", [[256, 256], [64, 64], [16]])
+def test_each_rows_action_is_the_same_in_a_batch_of_any_size(net_arch, one_torch_thread):
+    model = SR2L("MlpPolicy", venv(), policy_kwargs={"net_arch": net_arch}, seed=3)
+    rng = np.random.default_rng(1)
+    obs = rng.uniform(0, 1, (128,) + model.observation_space.shape).astype(np.float32)
+    whole = deterministic_actions(model, obs)
+    for size in (1, 2, 3, 4, 5, 17, 64, 127):
+        rows = rng.choice(len(obs), size, replace=False)
+        np.testing.assert_array_equal(deterministic_actions(model, obs[rows]), whole[rows])
+    # unpadded, torch's products for 1-3 rows round differently from those for more (the default nets here): what the
+    # padding removes
+    import torch
+
+    with torch.no_grad():
+        one = model.policy.actor(torch.as_tensor(obs[:1]), deterministic=True).numpy()
+        many = model.policy.actor(torch.as_tensor(obs[:8]), deterministic=True).numpy()[:1]
+    assert net_arch != [256, 256] or not np.array_equal(one, many)
 
 
 def test_the_lean_deterministic_actions_honour_a_models_own_predict(fixed_actor):

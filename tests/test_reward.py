@@ -19,7 +19,7 @@ def test_time_factor_and_state_equations():
 
 
 def test_initial_observation_by_hand(make_env):
-    env = make_env(n_pursuers=0)
+    env = make_env(n_pursuers=0, observation="state")
     obs, _ = env.reset(seed=0, options={"evader": [0.0, 0.0]})
     r_b = 100 * math.sqrt(2)
     # ray 0: no pursuer (D_l = 1), wall at 100 m (D_b = 1 - 100 / R_b); ray 9 (45 deg): the corner, D_b = 0

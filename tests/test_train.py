@@ -178,7 +178,7 @@ def test_train_cells_table1_v1_draws_only_the_cells_where_pursuers_are_as_fast_a
 
 
 def test_a_long_horizon_run_trains_on_table_cells_with_the_horizon_penalty(tmp_path, smoke):
-    cfg = smoke("experiment=long_horizon", "train.episodes=4", "agent.sac.n_steps=3")
+    cfg = smoke("experiment=study/long_horizon", "train.episodes=4", "agent.sac.n_steps=3")
     assert (cfg.agent.sac.gamma, cfg.agent.scaffold.reward, cfg.train.capture_penalty, cfg.train.cells) == \
         (0.95, "env", "horizon", "table1")
     metrics = train(cfg, tmp_path)

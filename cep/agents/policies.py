@@ -44,21 +44,32 @@ class PlannerPolicy:
         return np.stack([self.planner.action(env.sensed) for env in envs]), None
 
 
+#: a batch of observations is padded to at least this many rows before the actor's forward pass: torch's matrix
+#: products round differently for 1-3 rows than for 4 or more, so without it an episode's actions would depend on how
+#: many other episodes happen to share its step (a sweep's last few, eval.batch); with it, and one torch thread (the
+#: default torch_threads), they never do (tested)
+MIN_FORWARD_ROWS = 4
+
+
 def deterministic_actions(model, obs: np.ndarray) -> np.ndarray:
-    """``model.predict(obs, deterministic=True)[0]`` for a batch of observations of a SAC model, bit for bit, without
-    the Gaussian SB3 builds only to take its mode: tanh(mu) of the actor's features, unscaled to the action space
-    (~1.0 ms instead of ~1.7-2.4 ms for a batch of 64 with [256, 256] nets here)."""
+    """``model.predict(obs, deterministic=True)[0]`` for a batch of observations of a SAC model, without the Gaussian
+    SB3 builds only to take its mode: tanh(mu) of the actor's features, unscaled to the action space (~1.0 ms instead
+    of ~1.7-2.4 ms for a batch of 64 with [256, 256] nets here). Each row's action is the same in any batch
+    (:data:`MIN_FORWARD_ROWS`)."""
     import torch
     from stable_baselines3.common.base_class import BaseAlgorithm
 
     actor = model.policy.actor
     if actor.use_sde or type(model).predict is not BaseAlgorithm.predict:  # gSDE, or a model's own predict
         return model.predict(obs, deterministic=True)[0]
+    n = len(obs)
+    if n < MIN_FORWARD_ROWS:
+        obs = np.concatenate([obs, np.repeat(obs[:1], MIN_FORWARD_ROWS - n, axis=0)])
     with torch.no_grad():  # SB3's obs_to_tensor: a float tensor
         features = actor.extract_features(torch.as_tensor(obs, dtype=torch.float32, device=model.device),
                                           actor.features_extractor)
         squashed = torch.tanh(actor.mu(actor.latent_pi(features)))
-    return model.policy.unscale_action(squashed.cpu().numpy())
+    return model.policy.unscale_action(squashed.cpu().numpy())[:n]
 
 
 class ActorPolicy:

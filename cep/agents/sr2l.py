@@ -40,6 +40,10 @@ MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~16 us a step 
 MAX_IMITATE = 100.0
 MAX_LOOKAHEAD = 100  # steps; a rollout costs ~10 us a call plus ~2-3 us a step here (two a step, under load)
 MAX_CAPTURE_COST = 1e6
+#: SAC's settings where cep's runs differ from stable-baselines3's own defaults, the same for IAC and SR2L (the run
+#: config takes its defaults from here, so SR2L built in Python and python -m cep.train agree): the paper's discount
+#: for a per-step regret, a replay buffer of 100,000 transitions, 1000 warm-up steps
+SAC_DEFAULTS = {"gamma": 0.001, "buffer_size": 100_000, "learning_starts": 1000}
 
 
 @dataclass
@@ -68,8 +72,9 @@ class Scaffold:
     counterfactuals: int = 0
     counterfactual_noise: float = 0.3  # std of the perturbation of the actor's action (actions in [-1, 1])
     # distil the scaffold (beyond the paper): after each SAC update, one actor step on
-    # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off
-    imitate: float = 0.0
+    # imitate * mean |mu(s) - a_p|^2 over states where the planner took over (mu: the deterministic actor); 0: off,
+    # as in the paper (docs/deviations.md: the actor alone copies its scaffold far better with it)
+    imitate: float = 1.0
     # DAgger for the distillation (beyond the paper): the fraction of training steps (drawn per env and step) on
     # which the actor's own action is executed although the comparator chose the planner's; the planner's action
     # is still remembered for the imitation there, so the memory covers states the actor alone reaches. 0: off
@@ -79,7 +84,7 @@ class Scaffold:
     # actor is also pulled towards its samples that beat the planner
     imitate_on: str = "takeovers"
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
-    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper).
+    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper/algorithm1).
     # 2 by default: every Table 1 cell at or above the paper on 3 of 3 seeds vs 23-24 cells with one (README)
     lookahead: int = 2
     lookahead_capture_cost: float = 10.0  # what a capture predicted within the lookahead costs (a step's regret < 1)
@@ -205,11 +210,13 @@ class SR2L(SAC):
     :param planner: the scaffold's planner; ``PotentialField()`` when None
     :param capture_penalty: the training capture penalty at step t (``train.capture_penalty``), which the
         counterfactual labels of predicted captures carry in ``reward=env`` mode; None: none
-    :param kwargs: every other argument of :class:`stable_baselines3.SAC`
+    :param kwargs: every other argument of :class:`stable_baselines3.SAC`; those of :data:`SAC_DEFAULTS` default to
+        cep's values there (a run's defaults), the rest to SB3's
     """
 
     def __init__(self, policy, env, scaffold: Scaffold | None = None, planner: PotentialField | None = None,
                  capture_penalty: Callable[[int], float] | None = None, **kwargs):
+        kwargs = {**SAC_DEFAULTS, **kwargs}
         self.scaffold = (scaffold or Scaffold()).check()
         self.planner = planner or PotentialField()
         self.capture_penalty = capture_penalty

@@ -32,7 +32,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import cep.conf
 from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES, file_version
-from cep.agents.sr2l import Scaffold
+from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks
@@ -230,6 +230,10 @@ class EnvConfig:
         checks.number("env.boundary_weight", self.boundary_weight, low=0.0, high=MAX_STATE_SCALE)
         checks.require(self.lidar_weight + self.boundary_weight > 0, "env.boundary_weight", self.boundary_weight,
                        "env.lidar_weight + env.boundary_weight must be > 0 (the state divides by it)")
+        for key in ("lidar_weight", "boundary_weight"):  # they weigh the sum of Eq. (state) and nothing else
+            checks.require(self.observation == "state" or getattr(self, key) == 1.0, f"env.{key}", getattr(self, key),
+                           f"W_l and W_b weigh the two sensors in Eq. (state): with env.observation={self.observation} "
+                           "they are not used; set env.observation=state")
         checks.number("env.escape_bonus", self.escape_bonus, low=0.0, high=MAX_REWARD_TERM)
         checks.number("env.capture_penalty", self.capture_penalty, low=0.0, high=MAX_REWARD_TERM)
         for name in ("evader_max_speed", "pursuer_sensing_radius", "dt"):
@@ -275,11 +279,14 @@ class SACConfig:
     """
 
     learning_rate: float = 3e-4  # in (0, 1]
-    buffer_size: int = 100_000  # transitions, (2 * obs size + 5) * 4 bytes each: ~118 MB with 72 rays' channels
+    # transitions, (2 * obs size + 5) * 4 bytes each: ~118 MB with 72 rays' channels
+    buffer_size: int = SAC_DEFAULTS["buffer_size"]
     batch_size: int = 256  # in [1, buffer_size]
-    gamma: float = 0.001  # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret)
+    # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret), in [0, 1]
+    gamma: float = SAC_DEFAULTS["gamma"]
     tau: float = 0.005  # in (0, 1]
-    learning_starts: int = 1000  # env steps of warm-up (uniform random actions; SR2L's scaffold still acts)
+    # env steps of warm-up (uniform random actions; SR2L's scaffold still acts), >= 0
+    learning_starts: int = SAC_DEFAULTS["learning_starts"]
     train_freq: int = 1  # env steps between updates, in [1, 1e5]
     gradient_steps: int = 1  # per update, in [1, 1000] (SB3's -1, "as many as steps collected", is not offered)
     ent_coef: str = "auto"  # "auto", "auto_<x>" (learned, starting at x) or a number, x in (0, 1e6]
@@ -358,18 +365,11 @@ class PlannerConfig:
             return PotentialField(self.k_p, self.k_b)
 
 
-def run_scaffold() -> Scaffold:
-    """A run's default scaffold: Algorithm 1's (:class:`cep.agents.sr2l.Scaffold`) with the planner distilled into
-    the actor (``imitate = 1``; README, Deviations: ~10 points more for the actor alone where pursuers are as fast
-    as the evader)."""
-    return Scaffold(imitate=1.0)
-
-
 @dataclass
 class AgentConfig:
     name: str = "sr2l"  # iac | sr2l | pfm
     sac: SACConfig = field(default_factory=SACConfig)
-    scaffold: Scaffold = field(default_factory=run_scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
+    scaffold: Scaffold = field(default_factory=Scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def check(self, obs_size: int = 72) -> None:
@@ -380,7 +380,7 @@ class AgentConfig:
             self.sac.check(obs_size, buffers=1 + (sr2l and self.scaffold.counterfactuals > 0)
                            + 0.5 * (sr2l and self.scaffold.imitate > 0))
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
-            default = run_scaffold()
+            default = Scaffold()
             with config_keys():
                 for key, value in asdict(self.scaffold).items():
                     checks.require(value == getattr(default, key), f"agent.scaffold.{key}", value,
@@ -463,7 +463,9 @@ class EvalConfig:
     # a bank of one's own instead of eval.bank: its first seed, in [0, 2^32 - 1], the bank staying <= 2^32 - 1;
     # null: eval.bank's
     seed: Optional[int] = None
-    batch: int = 64  # episodes run in lockstep (one batched policy call per step), in [1, 1024]
+    # episodes run in lockstep (one batched policy call per step), in [1, 1024]; null: the policy's own
+    # (cep.runs.episodes.lockstep_batch). A speed setting only: every episode is the same at any batch
+    batch: Optional[int] = None
     policy: str = "deployed"  # an SR2L run as deployed (actor + scaffold, SPEC 3) | actor (the actor alone)
 
     @property
@@ -481,7 +483,8 @@ class EvalConfig:
         checks.require(self.first_seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.first_seed,
                        f"the seed bank eval.seed + k, k < eval.episodes={self.episodes}, must stay <= {SEED_MAX}: "
                        f"eval.seed <= {SEED_MAX - self.episodes + 1}")
-        checks.integer("eval.batch", self.batch, low=1, high=MAX_EVAL_BATCH)
+        if self.batch is not None:
+            checks.integer("eval.batch", self.batch, low=1, high=MAX_EVAL_BATCH)
         checks.choice("eval.policy", self.policy, SR2L_MODES)
 
 

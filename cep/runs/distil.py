@@ -13,6 +13,7 @@ seed. Only the actor's mean changes: its log-std, the critics, the scaffold and 
 
 from __future__ import annotations
 
+import logging
 import shutil
 import time
 from pathlib import Path
@@ -25,12 +26,17 @@ from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.paper import cells_env_kwargs
 from cep.runs.records import BrokenFolder, read_manifest, seal_folder
 
+log = logging.getLogger("cep.train")
+
 
 class Labeller:
     """A policy for :func:`run_episodes` that plays the teacher or the student and records, for every state it is
     asked about, the observation and the teacher's action there."""
 
     label = "distil"
+    #: the episodes labelled in lockstep: the labels are stored in the order the steps are played, and the fit's
+    #: batches follow that order, so the distillation fixes it rather than take eval.batch
+    batch = 64
 
     def __init__(self, teacher: DeployedSR2L, student, play_teacher: bool):
         self.teacher, self.student, self.play_teacher = teacher, student, play_teacher
@@ -101,7 +107,7 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
         for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
             n = int((drawn == c).sum())
             if n:
-                run_episodes(env_kwargs, labeller, seed_bank(next_seed, n), cfg.eval.batch)
+                run_episodes(env_kwargs, labeller, seed_bank(next_seed, n))
                 next_seed += n
         observations.append(np.concatenate(labeller.observations))
         labels.append(np.concatenate(labeller.labels))
@@ -121,6 +127,8 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
         if progress is not None:
             Round(round_, observations[-1], labels[-1]).seal(progress, actor, optimizer, draw, batches, next_seed,
                                                               rounds, walls)
+            log.info("distillation: round %d of %d sealed (%d labelled states)", round_ + 1, train.distil_rounds,
+                     len(x))
     return {"rounds": train.distil_rounds, "states": rounds[-1]["states"] if rounds else 0,
             "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds, "rounds_wall_s": walls,
             "wall_s": round(sum(walls), 2), "segment_wall_s": round(time.perf_counter() - start, 2)}

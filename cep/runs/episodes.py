@@ -49,9 +49,26 @@ def seed_bank(base: int, n: int) -> list[int]:
     return list(range(base, base + n))
 
 
-def run_episodes(env_kwargs: dict, policy: Policy, seeds: Sequence[int], batch: int = 64,
+#: episodes in lockstep for a policy that acts env by env (a planner): more envs only crowd the caches
+PER_ENV_BATCH = 8
+#: episodes in lockstep for a policy with one network call per step for the whole batch
+NETWORK_BATCH = 32
+
+
+def lockstep_batch(policy: Policy) -> int:
+    """How many episodes ``policy`` plays in lockstep by default: its own ``batch`` attribute, else
+    :data:`NETWORK_BATCH` for a policy that calls a network, :data:`PER_ENV_BATCH` for one that does not."""
+    own = getattr(policy, "batch", None)
+    if own is not None:
+        return own
+    return NETWORK_BATCH if getattr(policy, "model", None) is not None else PER_ENV_BATCH
+
+
+def run_episodes(env_kwargs: dict, policy: Policy, seeds: Sequence[int], batch: int | None = None,
                  observe: Observer | None = None, progress: Callable[[int], None] | None = None) -> list[Episode]:
-    """Play one episode per seed (results in seed order), ``batch`` envs at a time, one policy call per step."""
+    """Play one episode per seed (results in seed order), ``batch`` envs at a time (None: :func:`lockstep_batch`),
+    one policy call per step. Each episode is the same whatever the batch."""
+    batch = lockstep_batch(policy) if batch is None else batch
     envs = [gym.make(cep.ENV_ID, **env_kwargs) for _ in range(min(batch, len(seeds)))]
     sims = [env.unwrapped for env in envs]
     obs = np.zeros((len(envs),) + envs[0].observation_space.shape, dtype=np.float32)

@@ -58,11 +58,12 @@ class ConfinementEscapeEnv(gym.Env):
 
     ## Observation Space
 
-    ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state): ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``.
-    With ``observation="channels"`` (beyond the paper) ``Box(0, k_s, (2 n_rays + 1,), float32)``, the terms
-    unsummed: ``(D_l,1..N, D_b,1..N, t_f)`` (``t_f <= 1/2``; W_l and W_b do not enter). With
-    ``observation="motion"`` (beyond the paper) ``Box(0, k_s, (3 n_rays + 1,), float32)``: the channels, then the
-    previous step's ``D_l,1..N`` (at reset, the first step's own).
+    ``observation="channels"`` (the default, beyond the paper): ``Box(0, k_s, (2 n_rays + 1,), float32)``, the two
+    terms of Eq. (state) unsummed, ``(D_l,1..N, D_b,1..N, t_f)`` (``t_f <= 1/2``; W_l and W_b do not enter).
+    ``observation="state"`` (the paper): ``Box(0, k_s / 2, (n_rays,), float32)``, Eq. (state):
+    ``s_k = t_f * (W_l D_l,k + W_b D_b,k) / (W_l + W_b)``. ``observation="motion"`` (beyond the paper):
+    ``Box(0, k_s, (3 n_rays + 1,), float32)``, the channels, then the previous step's ``D_l,1..N`` (at reset, the
+    first step's own).
 
     | term | meaning |
     | --- | --- |
@@ -110,8 +111,13 @@ class ConfinementEscapeEnv(gym.Env):
     ``dt=0.1``, ``t_max=300``, ``capture_radius=1``, ``pursuer_radius=1``, ``n_rays=72``
     (N_s), ``lidar_weight=1`` (W_l), ``boundary_weight=1`` (W_b), ``k_s=1``,
     ``max_boundary_distance=None`` (R_b; from the polygon), ``start_center=(0, 0)``,
-    ``start_size=20``, ``ray_frame="world"``, ``observation="state"``, ``reward_sign=-1``, ``escape_bonus=0``,
+    ``start_size=20``, ``ray_frame="world"``, ``observation="channels"``, ``reward_sign=-1``, ``escape_bonus=0``,
     ``capture_penalty=0``, ``render_mode=None`` (or ``"rgb_array"``).
+
+    ## Version History
+
+    * v0, cep 0.3: the default observation is ``"channels"``, the one every training run uses; the paper's Eq.
+      (state) is ``observation="state"`` (before 0.3 it was the default).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -123,7 +129,7 @@ class ConfinementEscapeEnv(gym.Env):
                  capture_radius: float = 1.0, pursuer_radius: float = 1.0, n_rays: int = 72,
                  lidar_weight: float = 1.0, boundary_weight: float = 1.0, k_s: float = 1.0,
                  max_boundary_distance: float | None = None, start_center: Sequence[float] = (0.0, 0.0),
-                 start_size: float = 20.0, ray_frame: str = "world", observation: str = "state",
+                 start_size: float = 20.0, ray_frame: str = "world", observation: str = "channels",
                  reward_sign: float = -1.0, escape_bonus: float = 0.0, capture_penalty: float = 0.0,
                  render_mode: str | None = None):
         checks.integer("n_pursuers", n_pursuers, low=0, high=MAX_PURSUERS)

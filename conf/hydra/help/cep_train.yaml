@@ -40,8 +40,8 @@ template: |
 
   == Examples ==
   python -m cep.train debug=smoke                                   # a whole run in ~10 s
-  python -m cep.train experiment=paper                              # SR2L as the paper writes Algorithm 1
+  python -m cep.train experiment=paper/algorithm1                              # SR2L as the paper writes Algorithm 1
   python -m cep.train agent=iac arena=circle pursuers=50 ratios=v1_r2 train.episodes=1000
-  python -m cep.train -m hydra/launcher=joblib seed=0,1,2 agent=iac,sr2l experiment=convergence
+  python -m cep.train -m hydra/launcher=joblib seed=0,1,2 agent=iac,sr2l experiment=study/convergence
 
   ${hydra.help.footer}

@@ -1,0 +1,5 @@
+# @package _global_
+# One knob against the default: the planner's boundary gain k_b = 1 (= k_p) instead of 10.
+agent:
+  planner:
+    k_b: 1.0

@@ -9,8 +9,8 @@ several seeds, then the reward-per-episode band figure and the episodes each nee
         --sr2l-overrides agent.scaffold.store_action=executed agent.scaffold.reward=env -- \
         agent.sac.gamma=0.95 train.capture_penalty=horizon train.cells=table1   # the long-horizon formulation
 
-Runs go through Hydra multiruns of ``cep.train`` with ``experiment=study/convergence`` (the actor alone is
-evaluated every 25 episodes on 100 seeds) into ``<out>/<agent>/seed<k>``; re-running skips finished
+Runs go through Hydra multiruns of ``cep.train`` with the actor alone evaluated every 5 episodes on 100 seeds
+(:data:`cep.analysis.convergence.DURING_TRAINING`) into ``<out>/<agent>/seed<k>``; re-running skips finished
 runs and resumes interrupted ones. Writes ``<out>/convergence.json`` and ``fig5_*.png``.
 """
 
@@ -22,14 +22,14 @@ import subprocess
 import sys
 from pathlib import Path
 
-from cep.analysis.convergence import convergence_summary
+from cep.analysis.convergence import DURING_TRAINING, convergence_summary, runs_in
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_sweep(agent: str, seeds: list[int], episodes: int, out: Path, jobs: int, overrides: list[str]) -> None:
     cmd = [sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", f"hydra.launcher.n_jobs={jobs}",
-           "experiment=study/convergence", f"agent={agent}", "seed=" + ",".join(map(str, seeds)),
+           *DURING_TRAINING, f"agent={agent}", "seed=" + ",".join(map(str, seeds)),
            f"train.episodes={episodes}", "train.progress_bar=false",
            f"hydra.sweep.dir={out / agent}", "hydra.sweep.subdir=seed${seed}", *overrides]
     print("+", " ".join(cmd), flush=True)
@@ -53,7 +53,8 @@ def main(argv=None) -> None:
     if not args.analyse_only:
         run_sweep("sr2l", args.seeds, args.sr2l_episodes, args.out, args.jobs, args.overrides + args.sr2l_overrides)
         run_sweep("iac", args.seeds, args.iac_episodes, args.out, args.jobs, args.overrides)
-    print(json.dumps(convergence_summary(args.out, ["sr2l", "iac"], args.window, args.level), indent=2))
+    print(json.dumps(convergence_summary(args.out, runs_in(args.out, ["sr2l", "iac"]), args.window, args.level),
+                     indent=2))
 
 
 if __name__ == "__main__":

@@ -1,47 +1,70 @@
-"""Reproduce the paper's results in one command and write the report.
+"""Reproduce the paper's results on the held-out test bank, in one command, into ``results/paper/``.
 
-    python scripts/reproduce.py                          # seed 0: SR2L and IAC training, Table 1 (SR2L deployed, its
-                                                         #   actor alone, PFM, IAC), generalisation, figures
-    python scripts/reproduce.py --seeds 0 1 2            # the headline: every trained policy over 3 training seeds
-    python scripts/reproduce.py --episodes 200           # fewer evaluation episodes per cell (quick look)
-    python scripts/reproduce.py --no-iac                 # without IAC's column
-    python scripts/reproduce.py --sr2l-overrides agent.scaffold.beta=10 -- train.episodes=300    # a variant
+    python scripts/reproduce.py --seeds 0 1 2             # the headline: hours on 2 cores, resumable
+    python scripts/reproduce.py --seeds 0 --actor-seeds 0 --episodes 200 --out outputs/quick   # a quick look
+    python scripts/reproduce.py --launcher slurm --launcher-arg hydra.launcher.partition=<p> --jobs 32
 
-Steps (each skipped when its results exist, so an interrupted reproduction continues), ``--jobs`` at a time,
-each as soon as the training it needs has finished (:mod:`cep.runs.scheduler`):
-1. train SR2L and IAC on the default environment (``cep.train``) into ``<work>/<agent>_seed<k>``;
-2. Table 1: ``cep.evaluate -m sweep=table1`` for each policy and seed into
-   ``<work>/table1/<label>/seed<k>`` (PFM, which learns nothing, once into ``<work>/table1/pfm``);
-3. generalisation: ``cep.evaluate -m sweep=generalisation`` for SR2L (the first seed) and PFM;
-4. the report in ``<report>``: table1.md/csv (a row per policy, seed and cell), default_cell.md,
-   generalisation.md, figures, timing.json, commands.md.
+Every training and evaluation is a cep command (``python -m cep.train -m``, ``python -m cep.evaluate -m``) through the
+chosen Hydra launcher (``basic`` in this process, ``joblib``, ``local_cluster`` or ``slurm`` through submitit); the
+steps run ``--jobs`` at a time, each as soon as the training it needs has finished (:mod:`cep.runs.scheduler`). A step
+whose results exist is skipped, so the command continues an interrupted reproduction.
+
+1. Training: SR2L with the package defaults (what ``python -m cep.train`` trains) on ``--actor-seeds``, IAC on
+   ``--seeds``, ``experiment=study/actor_alone`` on ``--actor-seeds``; each run's actor alone is evaluated every 5
+   episodes on the test bank's first 100 episodes (Fig. 5's second metric; it changes nothing the run learns).
+2. Table 1 on the test bank (``eval.bank=test``, ``--episodes`` a cell, the same episodes for every policy): PFM; SR2L
+   deployed (``--seeds``); SR2L's actor alone and study/actor_alone's actor alone (``--actor-seeds``); IAC.
+3. Generalisation: SR2L deployed (the first seed) and PFM in the four arenas, on the test bank.
+4. The report in ``--out``: table1.md and .csv (every policy, seed and cell against PFM on the same episodes),
+   headline.md and .json (the README's table), default_cell.md, generalisation.md, convergence.json and Fig. 5, Figs.
+   3, 4 and 6, escape.gif, commands.md, PROVENANCE.json (commit, command, machine, versions, banks, wall times).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import platform
 import shlex
 import subprocess
 import sys
 import time
+from datetime import datetime, timezone
+from importlib import metadata
 from pathlib import Path
 from typing import Callable
 
 from cep.agents.policies import load_policy
+from cep.analysis.convergence import DURING_TRAINING, convergence_summary
 from cep.analysis.figures import episode_figures, monte_carlo_figure
-from cep.analysis.report import (collect_cells, collect_results, default_cell_table, generalisation_table,
-                                 table1_rows, write_table1)
-from cep.runs.config import load_run_config
+from cep.analysis.report import (add_paired, collect_cells, collect_results, default_cell_table, generalisation_table,
+                                 headline, headline_table, table1_rows, write_table1)
+from cep.runs.banks import named_bank
+from cep.runs.config import load_run_config, quote_override
 from cep.runs.episodes import read_episodes
 from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
 COMMANDS: list[str] = []
+#: the report's policies, in the headline's order: name -> its name in the headline
+SHORT = {"sr2l": "SR2L deployed", "sr2l_actor": "SR2L's actor alone", "actor_alone": "the best actor alone",
+         "iac": "IAC", "pfm": "PFM"}
+#: the report's policies: name -> what it is
+POLICIES = {"sr2l": "SR2L deployed (actor + scaffold): what `python -m cep.train` trains",
+            "sr2l_actor": "that run's actor alone",
+            "actor_alone": "the actor alone of `experiment=study/actor_alone`, the best actor-alone configuration",
+            "iac": "IAC: SAC on the same observation and nets, no scaffold",
+            "pfm": "PFM, the potential-field planner (k_b = 10), no training"}
+#: the trainings behind the policies: agent, its overrides
+TRAININGS = {"sr2l": ("sr2l", []), "iac": ("iac", []), "actor_alone": ("sr2l", ["experiment=study/actor_alone"])}
+DEFAULT_CELL = (1.5, 1.5, 30)
+VERSIONED = ("numpy", "numba", "torch", "stable-baselines3", "gymnasium", "pymunk", "shapely", "scipy", "rliable",
+             "hydra-core", "omegaconf")
 
 
 def run(cmd: list[str] | Callable[[], object]) -> float:
-    """Run one step (a command, from the repository root, or a function of this script); returns its wall time."""
+    """Run one step (a command from the repository root, or a function of this script); returns its wall time."""
     start = time.perf_counter()
     if callable(cmd):
         cmd()
@@ -49,7 +72,7 @@ def run(cmd: list[str] | Callable[[], object]) -> float:
         shown = ["python" if c == sys.executable else c.replace(f"{ROOT}/", "") for c in cmd]
         COMMANDS.append(" ".join(shlex.quote(c) for c in shown))
         print("+", COMMANDS[-1], flush=True)
-        subprocess.run(cmd, cwd=ROOT, check=True)
+        subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "HYDRA_FULL_ERROR": "1"})
     return round(time.perf_counter() - start, 1)
 
 
@@ -58,20 +81,24 @@ def cep(*args: str) -> list[str]:
 
 
 def training_runs(args, work: Path) -> dict[tuple[str, int], Path]:
-    """(agent, training seed) -> the run folder it trains into."""
-    agents = ["sr2l"] + ([] if args.no_iac else ["iac"])
-    return {(agent, seed): work / f"{agent}_seed{seed}" for seed in args.seeds for agent in agents}
+    """(training, seed) -> the run folder it trains into."""
+    seeds = {"sr2l": args.actor_seeds, "iac": [] if args.no_iac else args.seeds, "actor_alone": args.actor_seeds}
+    return {(name, seed): work / "runs" / f"{name}_seed{seed}" for name in TRAININGS for seed in seeds[name]}
 
 
-def evaluated_policies(args, runs: dict) -> dict[tuple[str, int | None], list[str]]:
-    """(label, training seed) -> the evaluate arguments of that policy (seed None: PFM, which is not trained)."""
-    policies: dict[tuple[str, int | None], list[str]] = {("pfm", None): ["agent=pfm"]}
+def evaluated_policies(args, runs: dict) -> dict[tuple[str, int | None], tuple[list[str], str | None]]:
+    """(policy, seed) -> (its cep.evaluate arguments, the training it needs); seed None: PFM, not trained."""
+    policies = {("pfm", None): (["agent=pfm"], None)}
     for seed in args.seeds:
-        sr2l_run = runs["sr2l", seed]
-        policies["sr2l", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=deployed"]
-        policies["sr2l_actor", seed] = ["agent=sr2l", f"model={sr2l_run}", "eval.policy=actor"]
-        if not args.no_iac:
-            policies["iac", seed] = ["agent=iac", f"model={runs['iac', seed]}"]
+        policies["sr2l", seed] = (["agent=sr2l", f"model={runs['sr2l', seed]}", "eval.policy=deployed"],
+                                  f"train_sr2l_seed{seed}")
+    for seed in args.actor_seeds:
+        for name, training in (("sr2l_actor", "sr2l"), ("actor_alone", "actor_alone")):
+            policies[name, seed] = (["agent=sr2l", f"model={runs[training, seed]}", "eval.policy=actor"],
+                                    f"train_{training}_seed{seed}")
+    if not args.no_iac:
+        for seed in args.seeds:
+            policies["iac", seed] = (["agent=iac", f"model={runs['iac', seed]}"], f"train_iac_seed{seed}")
     return policies
 
 
@@ -79,93 +106,140 @@ def sweep_dir(work: Path, label: str, seed: int | None) -> Path:
     return work / "table1" / label / ("" if seed is None else f"seed{seed}")
 
 
-def episode_figures_of(run_dir: Path, report: Path) -> Callable[[], object]:
-    """Figs. 3-4 of the deployed SR2L run ``run_dir``, as a step (one episode: one torch thread is plenty)."""
-    def draw():
-        import torch
-
-        torch.set_num_threads(1)
-        trained = load_run_config(run_dir)
-        episode_figures(trained.env_kwargs(), load_policy(run_dir, "deployed"), report, trained.eval.first_seed,
-                        "SR2L evader (deployed)")
-    return draw
+def launcher(args) -> list[str]:
+    return [f"hydra/launcher={args.launcher}", *args.launcher_arg]
 
 
-def reproduction_steps(args, runs: dict, policies: dict, work: Path, report: Path) -> list[Step]:
-    """Every training, sweep and episode figure, the long ones first: a sweep needs only its own policy's training,
-    so the planner's sweeps fill a core that a finished training frees. Each sweep plays its cells one after another
-    (the basic launcher): the steps, not the cells, share the cores."""
-    steps = [Step(f"train_{agent}_seed{seed}", cep(
-        "cep.train", f"agent={agent}", f"seed={seed}", "train.progress_bar=false", *args.train_overrides,
-        *(args.sr2l_overrides if agent == "sr2l" else []), f"hydra.run.dir={run}"))
-        for (agent, seed), run in runs.items()]
-    sequential = ["hydra/launcher=basic", f"eval.episodes={args.episodes}"]
-    slowest_first = ("sr2l", "iac", "sr2l_actor", "pfm")  # the deployed scaffold's estimates; IAC's longer episodes
-    for (label, seed), chosen in sorted(policies.items(), key=lambda item: slowest_first.index(item[0][0])):
-        trained = () if seed is None else (f"train_{'iac' if label == 'iac' else 'sr2l'}_seed{seed}",)
+def reproduction_steps(args, runs: dict, policies: dict, work: Path, out: Path) -> list[Step]:
+    """Every training, sweep and figure, the long ones first: a sweep needs only its own policy's training, so the
+    planner's sweeps fill a core that a finished training frees."""
+    steps = []
+    for (name, seed), folder in sorted(runs.items(), key=lambda item: item[0][0] != "actor_alone"):
+        agent, overrides = TRAININGS[name]
+        steps.append(Step(f"train_{name}_seed{seed}", cep(
+            "cep.train", "-m", f"agent={agent}", f"seed={seed}", *overrides, *DURING_TRAINING, "eval.bank=test",
+            "train.progress_bar=false", *args.train_overrides, *launcher(args),
+            f"hydra.sweep.dir={quote_override(folder.parent)}", f"hydra.sweep.subdir={folder.name}")))
+    cells = [f"pursuers={','.join(map(str, args.pursuers))}", f"ratios={','.join(args.ratios)}"]  # the sweep's own
+    on_test_bank = ["eval.bank=test", f"eval.episodes={args.episodes}", *launcher(args)]
+    slowest_first = ("sr2l", "iac", "actor_alone", "sr2l_actor", "pfm")  # the scaffold's estimates; IAC's long episodes
+    for (label, seed), (chosen, trained) in sorted(policies.items(), key=lambda item: slowest_first.index(item[0][0])):
         steps.append(Step(f"table1_{label}" + ("" if seed is None else f"_seed{seed}"), cep(
-            "cep.evaluate", "-m", "sweep=table1", *chosen, *sequential,
-            f"hydra.sweep.dir={sweep_dir(work, label, seed)}"), trained))
+            "cep.evaluate", "-m", "sweep=table1", *chosen, *on_test_bank, *cells,
+            f"hydra.sweep.dir={quote_override(sweep_dir(work, label, seed))}"), (trained,) if trained else ()))
     first = args.seeds[0]
     for label, seed in (("sr2l", first), ("pfm", None)):
-        trained = () if seed is None else (f"train_sr2l_seed{seed}",)
+        chosen, trained = policies[label, seed]
         steps.append(Step(f"generalisation_{label}", cep(
-            "cep.evaluate", "-m", "sweep=generalisation", *policies[label, seed], *sequential,
-            f"hydra.sweep.dir={work / 'generalisation' / label}"), trained))
-    steps.append(Step("episode_figures", episode_figures_of(runs["sr2l", first], report), (f"train_sr2l_seed{first}",)))
+            "cep.evaluate", "-m", "sweep=generalisation", *chosen, *on_test_bank,
+            f"arena={','.join(args.arenas)}",
+            f"hydra.sweep.dir={quote_override(work / 'generalisation' / label)}"), (trained,) if trained else ()))
+    steps.append(Step("episode_figures", lambda: episode_figures_of(runs["sr2l", first], out),
+                      (f"train_sr2l_seed{first}",)))
     return steps
+
+
+def episode_figures_of(run_dir: Path, out: Path) -> dict:
+    """Figs. 3-4 and the GIF of the deployed SR2L run ``run_dir``, from the test bank's first escaping episode."""
+    import torch
+
+    torch.set_num_threads(1)
+    trained = load_run_config(run_dir)
+    return episode_figures(trained.env_kwargs(), load_policy(run_dir, "deployed"), out, named_bank("test"),
+                           "SR2L evader (deployed)")
+
+
+def provenance(args, argv: list[str], started: str, timing: dict, work: Path) -> dict:
+    def git(*cmd: str) -> str:
+        return subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+
+    versions = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = None
+    return {"commit": git("rev-parse", "HEAD"), "uncommitted_changes": bool(git("status", "--porcelain", "--",
+                                                                                  "cep", "conf", "scripts")),
+            "command": "python scripts/reproduce.py " + " ".join(shlex.quote(a) for a in argv),
+            "started": started, "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "machine": {"node": platform.node(), "processor": platform.processor() or platform.machine(),
+                        "cpus": os.cpu_count(), "system": platform.platform()},
+            "versions": versions,
+            "banks": {"test": {"first_seed": named_bank("test"), "episodes_per_cell": args.episodes},
+                      "training": "seed s plays reset(seed=(s + 1) * 2^24 + k) (cep.runs.banks)"},
+            "seeds": {"seeds": args.seeds, "actor_seeds": args.actor_seeds}, "launcher": args.launcher,
+            "jobs": args.jobs, "work": str(work), "wall_s": timing}
+
+
+def write_report(args, runs: dict, policies: dict, work: Path, out: Path) -> None:
+    sweeps = {key: collect_cells(sweep_dir(work, *key)) for key in policies}
+    rows = [row for (label, seed), cells in sweeps.items() for row in table1_rows({label: cells}, seed)]
+    add_paired(rows, "pfm")
+    write_table1(rows, out, POLICIES)
+    heads = headline(rows, DEFAULT_CELL, SHORT)
+    (out / "headline.json").write_text(json.dumps(heads, indent=2) + "\n")
+    (out / "headline.md").write_text("\n".join(headline_table(heads)) + "\n")
+    (out / "default_cell.md").write_text("\n".join(default_cell_table(rows, DEFAULT_CELL)) + "\n")
+    generalisation = {label: collect_results(work / "generalisation" / label) for label in ("sr2l", "pfm")}
+    (out / "generalisation.md").write_text("\n".join(generalisation_table(generalisation)) + "\n")
+    first = args.seeds[0]
+    mc = {"SR2L": ("sr2l", first), "SR2L actor": ("sr2l_actor", args.actor_seeds[0]), "PFM": ("pfm", None)}
+    if not args.no_iac:
+        mc["IAC"] = ("iac", first)
+    monte_carlo_figure({name: read_episodes(Path(sweeps[key][DEFAULT_CELL]["dir"]) / "episodes.csv")
+                        for name, key in mc.items() if DEFAULT_CELL in sweeps[key]}, out / "fig6_monte_carlo.png")
+    curves = {"sr2l": [runs["sr2l", s] for s in args.seeds if ("sr2l", s) in runs],
+              "iac": [runs["iac", s] for s in args.seeds if ("iac", s) in runs]}
+    convergence_summary(out, {a: r for a, r in curves.items() if r}, level=args.level)
+    (out / "commands.md").write_text("# The commands of this reproduction, in order\n\n```bash\n" +
+                                     "\n".join(COMMANDS) + "\n```\n")
 
 
 def argument_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "paper", help="the report folder")
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "reproduce", help="runs and sweeps")
-    parser.add_argument("--report", type=Path, default=ROOT / "outputs" / "report", help="the report folder")
-    parser.add_argument("--episodes", type=int, default=1000, help="evaluation episodes per cell")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2], help="training seeds of every policy")
+    parser.add_argument("--actor-seeds", type=int, nargs="+", default=None,
+                        help="training seeds of the actor-alone rows (default: --seeds and two more)")
+    parser.add_argument("--episodes", type=int, default=1000, help="test-bank episodes per cell")
+    parser.add_argument("--pursuers", type=int, nargs="+", default=[10, 20, 30, 40, 50], help="Table 1's columns")
+    parser.add_argument("--ratios", nargs="+", default=["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"],
+                        help="Table 1's rows (conf/ratios/)")
+    parser.add_argument("--arenas", nargs="+", default=["rect200", "circle", "l_shape", "star"],
+                        help="the generalisation's arenas (conf/arena/)")
+    parser.add_argument("--level", type=float, default=0.9, help="Fig. 5: the actor-alone escape rate to reach")
     parser.add_argument("--no-iac", action="store_true", help="train and evaluate no IAC")
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--sr2l-overrides", nargs="*", default=[], help="cep.train overrides for the SR2L runs only "
-                        "(e.g. its scaffold's keys); end the list with --")
-    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides for every training run")
+    parser.add_argument("--jobs", type=int, default=2, help="steps at a time")
+    parser.add_argument("--launcher", default="basic", choices=["basic", "joblib", "local_cluster", "slurm"],
+                        help="the Hydra launcher of every step (slurm and local_cluster: submitit)")
+    parser.add_argument("--launcher-arg", action="append", default=[], metavar="KEY=VALUE",
+                        help="a launcher override, e.g. hydra.launcher.partition=gpu (repeat for more)")
+    parser.add_argument("train_overrides", nargs="*", help="cep.train overrides of every training")
     return parser
 
 
 def main(argv=None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = argument_parser().parse_args(argv)
-    work, report = args.work.resolve(), args.report.resolve()
-    report.mkdir(parents=True, exist_ok=True)
+    if args.actor_seeds is None:
+        args.actor_seeds = list(dict.fromkeys([*args.seeds, *range(max(args.seeds) + 1, max(args.seeds) + 3)]))
+    missing = [s for s in args.seeds if s not in args.actor_seeds]
+    if missing:
+        sys.exit(f"reproduce: --seeds {missing} must be among --actor-seeds (SR2L deployed and its actor share runs)")
+    work, out = args.work.resolve(), args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     runs = training_runs(args, work)
     policies = evaluated_policies(args, runs)
-    first = args.seeds[0]
     start = time.perf_counter()
-    timing = {f"{name}_s": wall for name, wall in run_steps(reproduction_steps(args, runs, policies, work, report),
+    timing = {f"{name}_s": wall for name, wall in run_steps(reproduction_steps(args, runs, policies, work, out),
                                                              args.jobs, run).items()}
-    sweeps = {key: collect_cells(sweep_dir(work, *key)) for key in policies}
-    rows = [row for (label, seed), cells in sweeps.items() for row in table1_rows({label: cells}, seed)]
-    write_table1(rows, report)
-    generalisation = {label: collect_results(work / "generalisation" / label) for label in ("sr2l", "pfm")}
-    (report / "generalisation.md").write_text("\n".join(generalisation_table(generalisation)) + "\n")
-
-    sr2l_run = runs["sr2l", first]
-    trained = load_run_config(sr2l_run)
-    default_cell = (float(trained.speed_ratio), float(trained.sensing_ratio), int(trained.pursuers))  # trained in
-    (report / "default_cell.md").write_text("\n".join(default_cell_table(rows, default_cell)) + "\n")
-    monte_carlo_figure({label.upper(): read_episodes(Path(sweeps[label, seed][default_cell]["dir"]) / "episodes.csv")
-                        for label, seed in policies if seed in (first, None)}, report / "fig6_monte_carlo.png")
-
-    train_metrics = json.loads((sr2l_run / "metrics.json").read_text())
-    timing["reproduction_s"] = round(time.perf_counter() - start, 1)  # with the report and figures
-    timing["note"] = ("wall seconds of each step of this invocation, run --jobs at a time as their inputs are ready "
-                      "(so they overlap); reproduction_s: the whole, from the first step to the report; a step whose "
-                      "results existed (a finished run, evaluated cells) was skipped and took only its start-up")
-    timing["sr2l_training_inside_s"] = train_metrics["train"]["wall_s"]
-    (report / "timing.json").write_text(json.dumps(timing, indent=2))
-    (report / "sr2l_metrics.json").write_text(json.dumps(train_metrics, indent=2))
-    for name in ("training_curve.png", "config.yaml"):
-        (report / f"sr2l_{name}").write_bytes((sr2l_run / name).read_bytes())
-    (report / "commands.md").write_text("# The commands of this report, in order\n\n```bash\n" +
-                                        "\n".join(COMMANDS) + "\n```\n")
-    print(json.dumps(timing, indent=2))
+    write_report(args, runs, policies, work, out)
+    timing["reproduction_s"] = round(time.perf_counter() - start, 1)
+    (out / "PROVENANCE.json").write_text(json.dumps(provenance(args, argv, started, timing, work), indent=2) + "\n")
+    print((out / "headline.md").read_text())
 
 
 if __name__ == "__main__":

@@ -1,6 +1,6 @@
 import json
 
-from cep.analysis.convergence import convergence_summary
+from cep.analysis.convergence import convergence_summary, runs_in
 from cep.runs.records import write_rows
 
 
@@ -16,8 +16,8 @@ def test_a_summary_of_two_agents_over_seeds(tmp_path):
     fake_run(tmp_path / "sr2l" / "seed0", step, [(25, 0.5), (50, 0.92), (75, 0.95)], 60.0)
     fake_run(tmp_path / "sr2l" / "seed1", step, [(25, 0.91), (50, 0.93), (75, 0.95)], 61.0)
     fake_run(tmp_path / "iac" / "seed0", [-1.0] * 200 + [-0.1] * 200, [(25, 0.2), (50, 0.5), (75, 0.9)], 30.0)
-    summary = convergence_summary(tmp_path, ["sr2l", "iac"], window=50, level=0.9)
-    assert summary["sr2l"]["seeds"] == ["seed0", "seed1"] and summary["sr2l"]["episodes"] == [400, 400]
+    summary = convergence_summary(tmp_path, runs_in(tmp_path, ["sr2l", "iac"]), window=50, level=0.9)
+    assert summary["sr2l"]["runs"] == ["seed0", "seed1"] and summary["sr2l"]["episodes"] == [400, 400]
     assert summary["sr2l"]["converged_at_episode"] == [150, 150]
     assert summary["sr2l"]["final_actor_escape_rate"] == [0.95, 0.95] and summary["iac"]["wall_s"] == [30.0]
     assert summary["comparison"] == {"level_escape_rate": 0.9,

@@ -168,3 +168,16 @@ def test_training_episode_k_starts_from_the_runs_bank_and_another_seed_plays_oth
     assert training_start(0, 0) == 2**24 and training_start(1, 0) == 2 * 2**24 and training_start(0, 5) == 2**24 + 5
     later = make_vec_env(cfg, cfg.env_kwargs(), first_episode=7).reset()
     np.testing.assert_array_equal(later[0], env.reset(seed=training_start(0, 7))[0])
+
+
+def test_evaluations_and_checkpoints_during_training_change_nothing_it_learns(tmp_path, smoke):
+    plain = train(smoke("train.episodes=4", *FULL), tmp_path / "plain")
+    watched = train(smoke("train.episodes=4", *FULL, "train.eval_every=1", "train.eval_episodes=3", "eval.bank=test",
+                          "train.checkpoint_every=1", "train.select_every=2", "train.select_episodes=2"),
+                    tmp_path / "watched")
+    assert _without_times(read_rows(tmp_path / "plain" / "episodes.csv")) == \
+        _without_times(read_rows(tmp_path / "watched" / "episodes.csv"))
+    assert len(read_rows(tmp_path / "watched" / "evals.csv")) == 4 and plain["seed_bank"]["name"] == "tuning"
+    assert watched["seed_bank"] == {"name": "test", "first_seed": 7_000_000, "episodes": 8}
+    last = [fingerprint(load_model(SR2L, latest_checkpoint(tmp_path / d)[0], None)) for d in ("plain", "watched")]
+    assert last[0] == last[1]

@@ -14,7 +14,7 @@ from typing import Protocol, Sequence
 import numpy as np
 
 from cep.agents.planner import PotentialField
-from cep.agents.sr2l import SR2L, scaffold_step
+from cep.agents.sr2l import SR2L, Scaffold, scaffold_step
 from cep.sim.env import ConfinementEscapeEnv
 
 #: how a trained SR2L run acts: ``deployed`` (actor + scaffold, SPEC 3) or ``actor`` (the actor alone)
@@ -83,17 +83,18 @@ class ActorPolicy:
 
 
 class DeployedSR2L:
-    """SR2L as Algorithm 1 executes it, without learning: the actor's deterministic action,
-    replaced by the planner's where D_f < -beta (the run's own beta, comparator and planner)."""
+    """SR2L as Algorithm 1 executes it, without learning: the actor's deterministic action, replaced by the planner's
+    where D_f < -beta (the run's own beta, comparator and planner; ``scaffold``: another test-time scaffold for the
+    same actor)."""
 
     label = "sr2l"
 
-    def __init__(self, model: SR2L):
-        self.model = model
+    def __init__(self, model: SR2L, scaffold: Scaffold | None = None):
+        self.model, self.scaffold = model, scaffold or model.scaffold
 
     def act(self, obs, envs):
         actor = deterministic_actions(self.model, obs)
-        choice = scaffold_step(envs, actor, self.model.planner, self.model.scaffold, obs, self.model.critic_values)
+        choice = scaffold_step(envs, actor, self.model.planner, self.scaffold, obs, self.model.critic_values)
         return choice.executed, choice.takeover
 
 
@@ -141,9 +142,16 @@ def trained_policy(model, mode: str = "deployed") -> Policy:
 
 
 def load_policy(path: str | Path, mode: str = "deployed", device: str = "cpu") -> Policy:
-    """The policy of a trained run folder or ``model.zip`` (see :func:`trained_policy`)."""
+    """The policy of a trained run folder or ``model.zip`` (see :func:`trained_policy`). The model is loaded once per
+    process and file version (a sweep plays one model in every cell); policies only read it."""
+    zip_path = model_path(path)
+    return trained_policy(_load_model(*file_version(zip_path), device), mode)
+
+
+@functools.lru_cache(maxsize=4)
+def _load_model(path: str, *version_and_device):
     from stable_baselines3 import SAC
 
-    zip_path = model_path(path)
-    cls = SR2L if saved_agent(zip_path) == "sr2l" else SAC
-    return trained_policy(cls.load(zip_path, device=device), mode)
+    device = version_and_device[-1]
+    cls = SR2L if saved_agent(path) == "sr2l" else SAC
+    return cls.load(path, device=device)

@@ -1,5 +1,5 @@
-"""The convergence study (paper Fig. 5) made of training runs ``<out>/<agent>/seed<k>``: the episodes each
-needs to converge, the actor-alone escape rate along training, and the band figures."""
+"""The convergence study (paper Fig. 5) made of training runs: the episodes each needs to converge (the plateau of
+its training reward per step), the actor-alone escape rate along training, and the band figures."""
 
 from __future__ import annotations
 
@@ -12,24 +12,34 @@ from cep.analysis.plots import band_plot
 from cep.analysis.report import convergence_episode, first_episode_reaching
 from cep.runs.records import read_rows
 
+#: the convergence study's evaluations during training: the actor alone every 5 episodes on the first 100 seeds of
+#: the evaluation bank (cep.train overrides; they change nothing the run learns)
+DURING_TRAINING = ("train.eval_every=5", "train.eval_episodes=100")
 
-def convergence_summary(out: Path, agents: list[str], window: int = 50, level: float | None = None) -> dict:
-    """Per agent: the runs found, their lengths, the plateau episode of the training reward, the final
-    actor-alone escape rate; with SR2L and IAC, the first evaluation reaching ``level`` (default: 95% of
+
+def runs_in(out: Path, agents: list[str]) -> dict[str, list[Path]]:
+    """The run folders ``<out>/<agent>/seed<k>`` that hold an ``episodes.csv``, per agent."""
+    return {agent: sorted(p.parent for p in (out / agent).glob("seed*/episodes.csv")) for agent in agents}
+
+
+def convergence_summary(out: Path, runs: dict[str, list[Path]], window: int = 50, level: float | None = None) -> dict:
+    """Per agent (``runs``: its run folders): the runs, their lengths, the plateau episode of the training reward,
+    the final actor-alone escape rate; with SR2L and IAC, the first evaluation reaching ``level`` (default: 95% of
     SR2L's final level). Writes ``convergence.json`` and the figures into ``out``."""
     curves, evals, summary = {}, {}, {}
+    agents = list(runs)
     for agent in agents:
-        runs = sorted((out / agent).glob("seed*/episodes.csv"))
-        curves[agent] = [np.array([r["reward_per_step"] for r in read_rows(p)]) for p in runs]
-        evals[agent] = [read_rows(p.parent / "evals.csv") if (p.parent / "evals.csv").exists() else [] for p in runs]
+        runs_of = [Path(r) / "episodes.csv" for r in runs[agent]]
+        curves[agent] = [np.array([r["reward_per_step"] for r in read_rows(p)]) for p in runs_of]
+        evals[agent] = [read_rows(p.parent / "evals.csv") if (p.parent / "evals.csv").exists() else [] for p in runs_of]
         summary[agent] = {
-            "seeds": [p.parent.name for p in runs],
+            "runs": [p.parent.name for p in runs_of],
             "episodes": [len(c) for c in curves[agent]],
             "converged_at_episode": [convergence_episode(c, window) for c in curves[agent]],
             "final_train_reward_per_step": [float(np.mean(c[-max(1, len(c) // 5):])) for c in curves[agent]],
             "final_actor_escape_rate": [e[-1]["escape_rate"] if e else None for e in evals[agent]],
             "wall_s": [json.loads((p.parent / "metrics.json").read_text())["train"]["wall_s"]
-                       if (p.parent / "metrics.json").exists() else None for p in runs],
+                       if (p.parent / "metrics.json").exists() else None for p in runs_of],
         }
     if "sr2l" in summary and "iac" in summary:
         if level is None:  # SR2L's level: its actor-alone escape rate (mean over seeds) at the end of its budget

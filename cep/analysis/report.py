@@ -1,7 +1,8 @@
-"""Tables of our results beside the paper's: Table 1, generalisation, ablations, convergence measures.
+"""Tables of our results beside the paper's: Table 1 with each policy against PFM on the same episodes, the headline,
+the default cell, generalisation, ablations, convergence measures.
 
-The paper's numbers are :func:`cep.runs.paper.paper_table1`; the Table 1 grid is the paper's table
-itself. Every table goes through :func:`markdown_table`.
+The paper's numbers are :func:`cep.runs.paper.paper_table1`; the Table 1 grid is the paper's table itself. The paired
+verdicts are :mod:`cep.analysis.significance`'s. Every table goes through :func:`markdown_table`.
 """
 
 from __future__ import annotations
@@ -12,6 +13,8 @@ import math
 from pathlib import Path
 from typing import Iterable, Sequence
 
+from cep.analysis.significance import paired, seed_interval
+from cep.runs.episodes import read_episodes
 from cep.runs.paper import Cell, paper_table1
 from cep.runs.stats import moving_average
 
@@ -71,8 +74,36 @@ def table1_rows(results: dict[str, dict[Cell, dict]], seed: int | None = None) -
                    "paper_sr2l_escape_pct": ref["escape_pct"], "paper_sr2l_escape_time": ref["escape_time"]}
             result = cells.get((v, r, m))
             if result is not None:
-                row.update(metrics_row(result["metrics"]))
+                row.update(metrics_row(result["metrics"]), dir=result.get("dir"))
             rows.append(row)
+    return rows
+
+
+def cell_key(row: dict) -> Cell:
+    return row["speed_ratio"], row["sensing_ratio"], row["pursuers"]
+
+
+def add_paired(rows: list[dict], baseline: str = "pfm") -> list[dict]:
+    """Each evaluated row of another policy gets, against ``baseline``'s row of its cell (both with the ``dir``
+    holding their ``episodes.csv``), the discordant episodes ``only_ours`` and ``only_<baseline>``, McNemar's exact
+    ``p_vs_<baseline>`` and the verdict ``vs_<baseline>`` (above, tied, below). Returns ``rows``, changed in place."""
+    base = {cell_key(r): r for r in rows if r["agent"] == baseline and r.get("dir")}
+    cache: dict[str, list] = {}
+
+    def episodes(folder: str):
+        if folder not in cache:
+            cache[folder] = read_episodes(Path(folder) / "episodes.csv")
+        return cache[folder]
+
+    for row in rows:
+        other = base.get(cell_key(row))
+        if row["agent"] == baseline or not row.get("dir") or other is None:
+            continue
+        ours, theirs = episodes(row["dir"]), episodes(other["dir"])
+        result = paired([e.escaped for e in ours], [e.escaped for e in theirs], [e.seed for e in ours],
+                        [e.seed for e in theirs])
+        row.update({"only_ours": result.only_policy, f"only_{baseline}": result.only_baseline,
+                    f"p_vs_{baseline}": round(result.p, 6), f"vs_{baseline}": result.verdict})
     return rows
 
 
@@ -89,9 +120,10 @@ def meets_paper(row: dict) -> bool:
 
 
 def shortfalls(rows: list[dict], agent: str = "sr2l", versus: str = "pfm") -> list[str]:
-    """Each cell where ``agent`` falls short of the paper (:func:`meets_paper`), or of ``versus``'s escape rate."""
-    ours = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == agent}
-    other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows if r["agent"] == versus}
+    """Each cell where ``agent`` falls short of the paper (:func:`meets_paper`), or is strictly below ``versus`` on the
+    same episodes (:func:`add_paired`)."""
+    ours = {cell_key(r): r for r in rows if r["agent"] == agent}
+    other = {cell_key(r): r for r in rows if r["agent"] == versus}
     notes = []
     for key, row in ours.items():
         if "escape_pct" not in row:
@@ -101,33 +133,33 @@ def shortfalls(rows: list[dict], agent: str = "sr2l", versus: str = "pfm") -> li
         if not meets_paper(row):
             notes.append(f"{_cell_name(key)}: {agent} {row['escape_pct']}% (95% CI {lo}-{hi}) "
                          f"< paper {row['paper_sr2l_escape_pct']:g}%")
-        o = other.get(key)
-        if o and "escape_pct" in o and row["escape_pct"] < o["escape_pct"]:
-            notes.append(f"{_cell_name(key)}: {agent} {row['escape_pct']}% < {versus} {o['escape_pct']}%")
+        if row.get(f"vs_{versus}") == "below":
+            notes.append(f"{_cell_name(key)}: {agent} {row['escape_pct']}% < {versus} {other[key]['escape_pct']}% "
+                         f"(escaped only by {agent} {row['only_ours']}, only by {versus} {row[f'only_{versus}']} "
+                         f"episodes; p = {row[f'p_vs_{versus}']:.2g})")
     return notes
 
 
 def table1_counts(rows: list[dict], agent: str, versus: str = "pfm") -> dict:
-    """Of the cells evaluated for ``agent``: how many meet the paper, are at or above ``versus``, and have a mean
-    escape time at or below the paper's."""
+    """Of the cells evaluated for ``agent``: how many meet the paper, are strictly above ``versus`` (p < 0.05 on the
+    same episodes, :func:`add_paired`), tied with it, strictly below it, and have a mean escape time at or below the
+    paper's."""
     ours = [r for r in rows if r["agent"] == agent and "escape_pct" in r]
-    other = {(r["speed_ratio"], r["sensing_ratio"], r["pursuers"]): r for r in rows
-             if r["agent"] == versus and "escape_pct" in r}
-    at_or_above = [r for r in ours if (r["speed_ratio"], r["sensing_ratio"], r["pursuers"]) in other
-                   and r["escape_pct"] >= other[(r["speed_ratio"], r["sensing_ratio"], r["pursuers"])]["escape_pct"]]
+    verdicts = [r.get(f"vs_{versus}") for r in ours]
     return {"cells": len(ours), "meets_paper": sum(meets_paper(r) for r in ours),
-            f"at_or_above_{versus}": len(at_or_above),
+            "above": verdicts.count("above"), "tied": verdicts.count("tied"), "below": verdicts.count("below"),
             "time_at_or_below_paper": sum(r["escape_time"] is not None
                                           and r["escape_time"] <= r["paper_sr2l_escape_time"] for r in ours)}
 
 
 TABLE1_FIELDS = ["agent", "seed", "speed_ratio", "sensing_ratio", "pursuers", "escape_pct", "escape_pct_ci95",
                  "paper_sr2l_escape_pct", "escape_time", "paper_sr2l_escape_time", "capture_pct", "timeout_pct",
-                 "reward_per_step", "takeover_pct", "episodes"]
+                 "reward_per_step", "takeover_pct", "episodes", "only_ours", "only_pfm", "p_vs_pfm", "vs_pfm"]
 
 
-def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
-    """``table1.csv`` (long form) and ``table1.md`` (the paper's layout, ours / paper in each cell)."""
+def write_table1(rows: list[dict], out_dir: str | Path, labels: dict[str, str] | None = None) -> tuple[Path, Path]:
+    """``table1.csv`` (long form) and ``table1.md`` (the counts per policy and seed, then the paper's layout, ours /
+    paper in each cell, then each policy's shortfalls); ``labels``: a policy's name -> its description."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     csv_path = out_dir / "table1.csv"
@@ -137,14 +169,17 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
         for row in rows:
             writer.writerow({**row, "escape_pct_ci95": "-".join(map(str, row.get("escape_pct_ci95", [])))})
     ratio_rows, pursuers = table1_grid()
+    labels = labels or {}
+    found = list(dict.fromkeys(r["agent"] for r in rows))
+    agents = [a for a in labels if a in found] + [a for a in found if a not in labels]
     lines = ["# Table 1: escape % and mean escape time (steps), ours / the paper's SR2L", "",
-             "Policies: `sr2l` SR2L deployed (actor + scaffold), `sr2l_actor` its actor alone, `pfm` the planner, "
-             "`iac` plain SAC. One training seed: escape % (95% CI). Several: the mean over seeds [lowest-highest "
-             "seed].", ""]
-    agents = list(dict.fromkeys(r["agent"] for r in rows))
-    lines += ["## Counts (of the cells evaluated)", "", *markdown_table(
-        ["policy", "seed", "cells", "meet the paper", "at or above PFM", "escape time at or below the paper"],
-        count_rows(rows)), ""]
+             *[f"- `{a}`: {labels[a]}" for a in agents if a in labels], "",
+             "One training seed: escape % (95% CI). Several: the mean over seeds [lowest-highest seed]. Against PFM "
+             "on the same episodes: strictly above or below where McNemar's exact p < 0.05 on the episodes only one of "
+             "the two escaped, tied otherwise.", "",
+             "## Counts (of the cells evaluated)", "", *markdown_table(
+                 ["policy", "seed", "cells", "meet the paper", "strictly above PFM", "tied with PFM",
+                  "strictly below PFM", "escape time at or below the paper"], count_rows(rows)), ""]
     for agent in agents:
         mine = [r for r in rows if r["agent"] == agent]
         seeds = list(dict.fromkeys(r.get("seed") for r in mine))
@@ -152,22 +187,23 @@ def write_table1(rows: list[dict], out_dir: str | Path) -> tuple[Path, Path]:
         for v, r in ratio_rows:
             cells = []
             for m in pursuers:
-                found = [x for x in mine if (x["speed_ratio"], x["sensing_ratio"], x["pursuers"]) == (v, r, m)]
+                found = [x for x in mine if cell_key(x) == (v, r, m)]
                 cells += [f"{_escape_text(found)} / {found[0]['paper_sr2l_escape_pct']:g}",
                           f"{_time_text(found)} / {found[0]['paper_sr2l_escape_time']:g}"]
             body.append([f"{v:g}, {r:g}", *cells])
         header = ["V', R'"] + [f"{m}: {what}" for m in pursuers for what in ("%", "time")]
-        title = agent.upper() + (f" (training seeds {', '.join(map(str, seeds))})" if seeds != [None] else "")
+        title = f"`{agent}`" + (f" (training seeds {', '.join(map(str, seeds))})" if seeds != [None] else "")
         lines += [f"## {title}", "", *markdown_table(header, body), ""]
     versus = "pfm" if "pfm" in agents else ""
     for agent in (a for a in agents if a != "pfm"):
-        lines += [f"## Where {agent} falls short (of the paper at its precision, or of PFM)", ""]
+        lines += [f"## Where `{agent}` falls short (of the paper at its precision, or strictly of PFM)", ""]
         for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
             of_seed = _of_seed(rows, agent, seed)
-            counts = table1_counts(of_seed, agent, versus) if versus else table1_counts(of_seed, agent, "none")
+            counts = table1_counts(of_seed, agent, versus or "none")
             lines += [(f"Seed {seed}: " if seed is not None else "")
                       + f"{counts['cells']} cells: {counts['meets_paper']} meet the paper's escape rate, "
-                      + (f"{counts['at_or_above_pfm']} are at or above PFM, " if versus else "")
+                      + (f"{counts['above']} strictly above PFM, {counts['tied']} tied, {counts['below']} strictly "
+                         "below, " if versus else "")
                       + f"{counts['time_at_or_below_paper']} have a mean escape time at or below the paper's.", ""]
             lines += [f"- {n}" for n in shortfalls(of_seed, agent, versus)] or ["- nowhere"]
             lines.append("")
@@ -182,13 +218,62 @@ def _of_seed(rows: list[dict], agent: str, seed: int | None) -> list[dict]:
 
 
 def count_rows(rows: list[dict]) -> list[list]:
-    """Per policy and training seed: cells, meeting the paper, at or above PFM, escape time at or below the paper."""
+    """Per policy and training seed: cells, meeting the paper, strictly above / tied with / strictly below PFM,
+    escape time at or below the paper."""
     out = []
     for agent in dict.fromkeys(r["agent"] for r in rows if r["agent"] != "pfm"):
         for seed in dict.fromkeys(r.get("seed") for r in rows if r["agent"] == agent):
             c = table1_counts(_of_seed(rows, agent, seed), agent)
-            out.append([agent, seed, c["cells"], c["meets_paper"], c["at_or_above_pfm"], c["time_at_or_below_paper"]])
+            out.append([agent, seed, c["cells"], c["meets_paper"], c["above"], c["tied"], c["below"],
+                        c["time_at_or_below_paper"]])
+    pfm = [r for r in rows if r["agent"] == "pfm" and "escape_pct" in r]
+    if pfm:
+        out.append(["pfm", None, len(pfm), sum(meets_paper(r) for r in pfm), None, None, None,
+                    sum(r["escape_time"] is not None and r["escape_time"] <= r["paper_sr2l_escape_time"]
+                        for r in pfm)])
     return out
+
+
+def headline(rows: list[dict], default_cell: Cell, labels: dict[str, str]) -> list[dict]:
+    """One row per policy of ``labels`` (in that order): its training seeds; the mean escape over Table 1 with
+    rliable's 95% interval over the seeds; per seed the cells strictly above, tied with and strictly below PFM and
+    those meeting the paper; in the default cell the mean escape time and reward per step (means over seeds)."""
+    out = []
+    for agent, label in labels.items():
+        mine = [r for r in rows if r["agent"] == agent and "escape_pct" in r]
+        if not mine:
+            continue
+        seeds = list(dict.fromkeys(r.get("seed") for r in mine))
+        by_seed = [sorted((r for r in mine if r.get("seed") == s), key=cell_key) for s in seeds]
+        mean, low, high = seed_interval([[r["escape_pct"] for r in of_seed] for of_seed in by_seed])
+        counts = [table1_counts(_of_seed(rows, agent, s), agent) for s in seeds] if agent != "pfm" else [{
+            "above": None, "tied": None, "below": None, "meets_paper": sum(meets_paper(r) for r in mine)}]
+        default = [r for r in mine if cell_key(r) == default_cell]
+        times = [r["escape_time"] for r in default if r["escape_time"] is not None]
+        out.append({"policy": agent, "label": label, "seeds": seeds if seeds != [None] else [],
+                    "mean_escape_pct": round(mean, 2), "mean_escape_pct_ci95": [round(low, 2), round(high, 2)],
+                    **{key: [c[key] for c in counts] for key in ("above", "tied", "below", "meets_paper")},
+                    "default_escape_time": round(sum(times) / len(times), 1) if times else None,
+                    "default_reward_per_step": round(sum(r["reward_per_step"] for r in default) / len(default), 4)
+                    if default else None})
+    return out
+
+
+def headline_table(rows: list[dict]) -> list[str]:
+    """The headline as markdown, the README's five rows (:func:`headline`)."""
+    def per_seed(values):
+        return " / ".join(map(str, values)) if values[0] is not None else "-"
+
+    body = []
+    for r in rows:
+        low, high = r["mean_escape_pct_ci95"]
+        interval = f" ({low:.1f}-{high:.1f})" if len(r["seeds"]) > 1 else ""
+        body.append([r["label"], len(r["seeds"]) or "-", f"{r['mean_escape_pct']:.1f}{interval}",
+                     per_seed(r["above"]), per_seed(r["below"]), r["default_escape_time"],
+                     f"{r['default_reward_per_step']:.4f}"])
+    return markdown_table(["policy", "training seeds", "mean escape over Table 1, % (95% CI over seeds)",
+                           "cells strictly above PFM, per seed", "cells strictly below PFM, per seed",
+                           "default cell: escape time (steps)", "default cell: reward per step"], body)
 
 
 def _escape_text(found: list[dict]) -> str:

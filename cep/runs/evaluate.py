@@ -149,7 +149,7 @@ def redeploy(policy: Policy, deploy: DeployConfig) -> None:
         key, value = next(iter(overrides.items()))
         raise ConfigError(f"deploy.{key}", value, f"changes the scaffold of an SR2L run deployed (agent=sr2l, "
                           f"eval.policy=deployed, a scaffold that had not faded out); this policy is {policy.label}")
-    policy.model.scaffold = deploy.apply(policy.model.scaffold)
+    policy.scaffold = deploy.apply(policy.scaffold)
 
 
 def _prepare(cfg: EvaluateRun, overrides: list[str], multirun: bool):

@@ -7,7 +7,7 @@ Importing ``cep`` registers ``"cep/ConfinementEscape-v0"`` with gymnasium and no
 
 import gymnasium as gym
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 ENV_ID = "cep/ConfinementEscape-v0"
 

@@ -1,14 +1,21 @@
 import json
 
 
-from cep.analysis.report import (ablation_rows, ablation_table, collect_cells, convergence_episode, default_cell_table,
-                                 first_episode_reaching, generalisation_table, markdown_table, paper_table1,
-                                 shortfalls, table1_grid, table1_rows, write_table1)
+from cep.analysis.report import (ablation_rows, ablation_table, add_paired, collect_cells, convergence_episode,
+                                 default_cell_table, first_episode_reaching, generalisation_table, headline,
+                                 headline_table, markdown_table, paper_table1, shortfalls, table1_grid, table1_rows,
+                                 write_table1)
+from cep.runs.episodes import Episode
+from cep.runs.records import write_rows
 
 
-def fake_cell(folder, v, r, m, escape, capture=None, steps=90.0, n=1000):
+def fake_cell(folder, v, r, m, escape, capture=None, steps=90.0, n=1000, escaped=None):
+    """A cell's evaluation.json; with ``escaped`` (one flag per seed 0, 1, ...) its episodes.csv too."""
     capture = 1 - escape if capture is None else capture
     folder.mkdir(parents=True)
+    if escaped is not None:
+        write_rows([Episode(k, 80, e, not e, False, -8.0).__dict__ for k, e in enumerate(escaped)],
+                   folder / "episodes.csv")
     (folder / "evaluation.json").write_text(json.dumps({
         "agent": "x", "cell": {"pursuers": m, "speed_ratio": v, "sensing_ratio": r, "arena": {}},
         "metrics": {"escape_rate": escape, "escape_rate_ci95": [escape - 0.02, min(1.0, escape + 0.02)],
@@ -23,28 +30,41 @@ def test_paper_table_is_the_reference_copy():
     assert paper[(1.5, 1.5, 30)] == {"escape_pct": 100.0, "escape_time": 100.4}
 
 
+#: 40 paired episodes: the planner escapes the first 34; the policy 24 of those and 2 of the others (b = 2, c = 10)
+PFM_ESCAPED = [True] * 34 + [False] * 6
+POLICY_ESCAPED = [True] * 24 + [False] * 10 + [True] * 2 + [False] * 4
+
+
 def test_table_from_fixture_sweeps(tmp_path):
-    fake_cell(tmp_path / "sr2l" / "a", 1.0, 1.0, 50, 0.80)  # beats the paper's 77
-    fake_cell(tmp_path / "sr2l" / "b", 1.5, 1.5, 30, 0.95)  # below the paper's 100
-    fake_cell(tmp_path / "pfm" / "a", 1.0, 1.0, 50, 0.85)  # beats our sr2l
-    fake_cell(tmp_path / "pfm" / "b", 1.5, 1.5, 30, 0.90)
+    fake_cell(tmp_path / "sr2l" / "a", 1.0, 1.0, 50, 0.65, escaped=POLICY_ESCAPED)  # below PFM, beats the paper's 77?
+    fake_cell(tmp_path / "sr2l" / "b", 1.5, 1.5, 30, 0.95, escaped=[True] * 40)  # below the paper's 100, tied with PFM
+    fake_cell(tmp_path / "pfm" / "a", 1.0, 1.0, 50, 0.85, escaped=PFM_ESCAPED)
+    fake_cell(tmp_path / "pfm" / "b", 1.5, 1.5, 30, 0.90, escaped=[True] * 39 + [False])
     results = {"sr2l": collect_cells(tmp_path / "sr2l"), "pfm": collect_cells(tmp_path / "pfm")}
     assert set(results["sr2l"]) == {(1.0, 1.0, 50), (1.5, 1.5, 30)}
-    rows = table1_rows(results)
+    rows = add_paired(table1_rows(results))
     assert len(rows) == 50
     row = next(r for r in rows if r["agent"] == "sr2l" and (r["speed_ratio"], r["pursuers"]) == (1.0, 50)
                and r["sensing_ratio"] == 1.0)
-    assert row["escape_pct"] == 80.0 and row["paper_sr2l_escape_pct"] == 77.0 and row["escape_time"] == 90.0
+    assert row["escape_pct"] == 65.0 and row["paper_sr2l_escape_pct"] == 77.0 and row["escape_time"] == 90.0
+    # McNemar's exact test by hand: 2 of 12 discordant pairs, P(X <= 2) for Bin(12, 1/2) = 79 / 4096, doubled
+    assert (row["only_ours"], row["only_pfm"], row["vs_pfm"]) == (2, 10, "below")
+    assert row["p_vs_pfm"] == round(2 * 79 / 4096, 6)
+    tied = next(r for r in rows if r["agent"] == "sr2l" and r["pursuers"] == 30 and r["speed_ratio"] == 1.5)
+    assert (tied["only_ours"], tied["only_pfm"], tied["p_vs_pfm"], tied["vs_pfm"]) == (1, 0, 1.0, "tied")
     notes = shortfalls(rows)
     assert any("V'=1.5, R'=1.5, 30 pursuers: sr2l 95.0%" in n and "< paper 100%" in n for n in notes)
-    assert any("V'=1, R'=1, 50 pursuers: sr2l 80.0% < pfm 85.0%" in n for n in notes)
+    assert any("V'=1, R'=1, 50 pursuers: sr2l 65.0% < pfm 85.0% (escaped only by sr2l 2, only by pfm 10 episodes; "
+               "p = 0.039)" in n for n in notes)
     assert sum("not evaluated" in n for n in notes) == 23
-    csv_path, md_path = write_table1(rows, tmp_path / "out")
+    csv_path, md_path = write_table1(rows, tmp_path / "out", {"sr2l": "the policy", "pfm": "the planner"})
     md = md_path.read_text()
-    assert "| 1, 1 |" in md and "80 (78-82) / 77" in md and "95 (93-97) / 100" in md and "90 / 199.2" in md
-    assert "2 cells: 1 meet the paper's escape rate, 1 are at or above PFM, 2 have a mean escape time" in md
-    assert "## Where pfm falls short" not in md  # PFM is the reference, not a candidate
+    assert "| 1, 1 |" in md and "65 (63-67) / 77" in md and "95 (93-97) / 100" in md and "90 / 199.2" in md
+    assert "2 cells: 0 meet the paper's escape rate, 0 strictly above PFM, 1 tied, 1 strictly below, 2 have a " in md
+    assert "| sr2l | - | 2 | 0 | 0 | 1 | 1 | 2 |" in md and "| pfm | - | 2 | 1 | - | - | - | 2 |" in md
+    assert "- `sr2l`: the policy" in md and "## Where `pfm` falls short" not in md  # PFM is the reference
     assert csv_path.read_text().splitlines()[0].startswith("agent,seed,speed_ratio,sensing_ratio,pursuers,escape_pct")
+    assert csv_path.read_text().splitlines()[0].endswith("only_ours,only_pfm,p_vs_pfm,vs_pfm")
 
 
 def test_several_training_seeds_are_shown_as_mean_and_range_and_counted_per_seed(tmp_path):
@@ -56,15 +76,35 @@ def test_several_training_seeds_are_shown_as_mean_and_range_and_counted_per_seed
         rows += table1_rows({"sr2l": collect_cells(tmp_path / f"sr2l{seed}")}, seed=seed)
     csv_path, md_path = write_table1(rows, tmp_path / "out")
     md = md_path.read_text()
-    assert "## SR2L (training seeds 0, 1)" in md and "| 1, 1 | - / 100 |" in md
+    assert "## `sr2l` (training seeds 0, 1)" in md and "| 1, 1 | - / 100 |" in md
     assert "75.0 [70-80] / 77 | 95.0 / 199.2" in md
-    assert "| sr2l | 0 | 1 | 1 | 1 | 1 |" in md and "| sr2l | 1 | 1 | 0 | 0 | 1 |" in md
-    assert "Seed 0: 1 cells: 1 meet the paper's escape rate, 1 are at or above PFM" in md
-    assert "Seed 1: 1 cells: 0 meet the paper's escape rate, 0 are at or above PFM" in md
-    assert "V'=1, R'=1, 50 pursuers: sr2l 70.0% < pfm 75.0%" in md
+    assert "| sr2l | 0 | 1 | 1 | 0 | 0 | 0 | 1 |" in md and "| sr2l | 1 | 1 | 0 | 0 | 0 | 0 | 1 |" in md
+    assert "Seed 0: 1 cells: 1 meet the paper's escape rate, 0 strictly above PFM" in md
+    assert "Seed 1: 1 cells: 0 meet the paper's escape rate, 0 strictly above PFM" in md
     lines = csv_path.read_text().splitlines()
     assert sum(line.startswith("sr2l,1,1.0,1.0,50,70.0") for line in lines) == 1
     assert sum(line.startswith("pfm,,1.0,1.0,50,75.0") for line in lines) == 1
+
+
+def test_the_headline_counts_strict_wins_and_losses_per_seed_with_an_interval_over_seeds(tmp_path):
+    fake_cell(tmp_path / "pfm" / "a", 1.0, 1.0, 50, 0.85, escaped=PFM_ESCAPED)
+    rows = table1_rows({"pfm": collect_cells(tmp_path / "pfm")})
+    for seed, escape, escaped in ((0, 0.65, POLICY_ESCAPED), (1, 1.0, [True] * 40)):
+        fake_cell(tmp_path / f"s{seed}" / "a", 1.0, 1.0, 50, escape, steps=80.0 + 10 * seed, escaped=escaped)
+        rows += table1_rows({"sr2l": collect_cells(tmp_path / f"s{seed}")}, seed=seed)
+    add_paired(rows)
+    heads = headline(rows, (1.0, 1.0, 50), {"sr2l": "SR2L deployed", "pfm": "PFM"})
+    sr2l, pfm = heads
+    low, high = sr2l["mean_escape_pct_ci95"]
+    assert sr2l["seeds"] == [0, 1] and sr2l["mean_escape_pct"] == 82.5 and 65.0 <= low < 82.5 < high <= 100.0
+    # seed 1 escapes all 40: b = 6, c = 0, p = 2 / 64 < 0.05, strictly above; seed 0 is strictly below
+    assert (sr2l["above"], sr2l["tied"], sr2l["below"]) == ([0, 1], [0, 0], [1, 0])
+    assert (sr2l["default_escape_time"], sr2l["default_reward_per_step"]) == (85.0, -0.1)
+    assert pfm["seeds"] == [] and pfm["above"] == [None] and pfm["mean_escape_pct"] == 85.0
+    table = headline_table(heads)
+    assert table[2].startswith(f"| SR2L deployed | 2 | 82.5 ({low:.1f}-{high:.1f}) | 0 / 1 | 1 / 0 | 85.0 | -0.1000 |")
+    assert table[3] == "| PFM | - | 85.0 | - | - | 90.0 | -0.1000 |"
+    assert headline(rows, (1.0, 1.0, 50), {"sr2l": "x"}) == headline(rows, (1.0, 1.0, 50), {"sr2l": "x"})  # repeats
 
 
 def test_the_default_cell_table_checks_the_reward_claim_per_seed(tmp_path):

@@ -63,6 +63,40 @@ VERSIONED = ("numpy", "numba", "torch", "stable-baselines3", "gymnasium", "pymun
              "hydra-core", "omegaconf")
 
 
+def git(*cmd: str) -> str:
+    return subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+
+
+def code_version() -> str:
+    """The commit the steps run, with ``+changes`` where cep/, conf/ or scripts/ differ from it."""
+    dirty = bool(git("status", "--porcelain", "--", "cep", "conf", "scripts"))
+    return git("rev-parse", "HEAD") + ("+changes" if dirty else "")
+
+
+class StepLog:
+    """``<work>/steps.json``: for every step that ran to its end, the code it ran and when; a later invocation that
+    skips a step's finished work keeps the record of the run that did it."""
+
+    def __init__(self, work: Path):
+        self.path = work / "steps.json"
+        self.steps = json.loads(self.path.read_text()) if self.path.is_file() else {}
+
+    def runner(self, steps: list[Step], finished: dict[str, Callable[[], bool]]) -> Callable:
+        """``run`` for the scheduler, recording each step whose results did not all exist before it ran."""
+        names = {id(step.command): step.name for step in steps}
+
+        def run_step(cmd) -> float:
+            name = names[id(cmd)]
+            made_before = finished.get(name, lambda: False)() and name in self.steps
+            started = datetime.now(timezone.utc).isoformat(timespec="seconds")
+            wall = run(cmd)
+            if not made_before:
+                self.steps[name] = {"code": code_version(), "started": started, "wall_s": wall}
+                self.path.write_text(json.dumps(self.steps, indent=2) + "\n")
+            return wall
+        return run_step
+
+
 def run(cmd: list[str] | Callable[[], object]) -> float:
     """Run one step (a command from the repository root, or a function of this script); returns its wall time."""
     start = time.perf_counter()
@@ -139,6 +173,21 @@ def reproduction_steps(args, runs: dict, policies: dict, work: Path, out: Path) 
     return steps
 
 
+def finished_steps(args, runs: dict, policies: dict, work: Path) -> dict[str, Callable[[], bool]]:
+    """Step name -> whether its results all exist (a finished training's metrics.json, every cell's result)."""
+    cells = len(args.pursuers) * len(args.ratios)
+    out = {f"train_{name}_seed{seed}": (lambda f=folder: (f / "metrics.json").is_file())
+           for (name, seed), folder in runs.items()}
+    for label, seed in policies:
+        folder = sweep_dir(work, label, seed)
+        out[f"table1_{label}" + ("" if seed is None else f"_seed{seed}")] = \
+            lambda f=folder: len(list(f.glob("*/evaluation.json"))) >= cells
+    for label in ("sr2l", "pfm"):
+        out[f"generalisation_{label}"] = lambda f=work / "generalisation" / label: \
+            len(list(f.glob("*/evaluation.json"))) >= len(args.arenas)
+    return out
+
+
 def episode_figures_of(run_dir: Path, out: Path) -> dict:
     """Figs. 3-4 and the GIF of the deployed SR2L run ``run_dir``, from the test bank's first escaping episode."""
     import torch
@@ -149,18 +198,14 @@ def episode_figures_of(run_dir: Path, out: Path) -> dict:
                            "SR2L evader (deployed)")
 
 
-def provenance(args, argv: list[str], started: str, timing: dict, work: Path) -> dict:
-    def git(*cmd: str) -> str:
-        return subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-
+def provenance(args, argv: list[str], started: str, timing: dict, work: Path, steps: dict) -> dict:
     versions = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
-    return {"commit": git("rev-parse", "HEAD"), "uncommitted_changes": bool(git("status", "--porcelain", "--",
-                                                                                  "cep", "conf", "scripts")),
+    return {"commit": code_version(), "steps": steps,
             "command": "python scripts/reproduce.py " + " ".join(shlex.quote(a) for a in argv),
             "started": started, "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": {"node": platform.node(), "processor": platform.processor() or platform.machine(),
@@ -230,15 +275,19 @@ def main(argv=None) -> None:
         sys.exit(f"reproduce: --seeds {missing} must be among --actor-seeds (SR2L deployed and its actor share runs)")
     work, out = args.work.resolve(), args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
+    work.mkdir(parents=True, exist_ok=True)
     started = datetime.now(timezone.utc).isoformat(timespec="seconds")
     runs = training_runs(args, work)
     policies = evaluated_policies(args, runs)
     start = time.perf_counter()
-    timing = {f"{name}_s": wall for name, wall in run_steps(reproduction_steps(args, runs, policies, work, out),
-                                                             args.jobs, run).items()}
+    steps = reproduction_steps(args, runs, policies, work, out)
+    log = StepLog(work)
+    timing = {f"{name}_s": wall for name, wall in run_steps(
+        steps, args.jobs, log.runner(steps, finished_steps(args, runs, policies, work))).items()}
     write_report(args, runs, policies, work, out)
     timing["reproduction_s"] = round(time.perf_counter() - start, 1)
-    (out / "PROVENANCE.json").write_text(json.dumps(provenance(args, argv, started, timing, work), indent=2) + "\n")
+    (out / "PROVENANCE.json").write_text(json.dumps(provenance(args, argv, started, timing, work, log.steps),
+                                                    indent=2) + "\n")
     print((out / "headline.md").read_text())
 
 

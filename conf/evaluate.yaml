@@ -6,6 +6,7 @@ defaults:
   - _self_
   - arena: rect200
   - agent: sr2l
+  - planner: pfm
   - ratios: null
   - experiment: null
   - sweep: null

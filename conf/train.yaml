@@ -1,4 +1,4 @@
-# python -m cep.train [agent=iac|sr2l|pfm] [arena=...] [pursuers=30] [speed_ratio=1.5] [sensing_ratio=1.5] ...
+# python -m cep.train [agent=iac|sr2l|planner] [arena=...] [pursuers=30] [speed_ratio=1.5] [sensing_ratio=1.5] ...
 # The schema, with a comment documenting every key, is cep/runs/config.py (TrainRun). Groups override this file.
 defaults:
   - train_schema
@@ -6,6 +6,7 @@ defaults:
   - _self_
   - arena: rect200
   - agent: sr2l
+  - planner: pfm
   - ratios: null
   - experiment: null
   - debug: null

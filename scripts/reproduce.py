@@ -122,7 +122,7 @@ def training_runs(args, work: Path) -> dict[tuple[str, int], Path]:
 
 def evaluated_policies(args, runs: dict) -> dict[tuple[str, int | None], tuple[list[str], str | None]]:
     """(policy, seed) -> (its cep.evaluate arguments, the training it needs); seed None: PFM, not trained."""
-    policies = {("pfm", None): (["agent=pfm"], None)}
+    policies = {("pfm", None): (["agent=planner", "planner=pfm"], None)}
     for seed in args.seeds:
         policies["sr2l", seed] = (["agent=sr2l", f"model={runs['sr2l', seed]}", "eval.policy=deployed"],
                                   f"train_sr2l_seed{seed}")

@@ -34,7 +34,7 @@ def _changed(cfg, against):
     from dataclasses import asdict
 
     a, b = _flat(asdict(cfg)), _flat(asdict(against))
-    return {k for k in a if a[k] != b[k]}
+    return {k for k in a.keys() | b.keys() if a.get(k) != b.get(k)}
 
 
 @pytest.mark.parametrize("arena", [a for a in options("arena") if a != "file"])
@@ -98,7 +98,7 @@ def test_scaffold_settings_for_an_agent_without_a_scaffold_are_refused(compose):
     with pytest.raises(ConfigError, match="agent.scaffold.beta=10.0: SR2L's scaffold; agent=iac has none"):
         compose("agent=iac", "experiment=ablation/beta10")  # the command line's agent wins over the experiment's
     with pytest.raises(ConfigError, match="agent.scaffold.comparator='critic'"):
-        compose("agent=pfm", "agent.scaffold.comparator=critic")
+        compose("agent=planner", "agent.scaffold.comparator=critic")
 
 
 def test_the_default_sr2l_is_distilled_and_the_paper_experiment_restores_algorithm_1(compose):
@@ -172,12 +172,12 @@ def test_ratios_map_to_pursuer_speeds_and_the_evader_sensor(v, r, vp_max, re, co
     ("env.pursuer_min_speed_fraction=1.5", "env.pursuer_min_speed_fraction=1.5: must be a finite number in (0, 1]"),
     ("speed_ratio=0", "speed_ratio=0.0: must be a finite number > 0"),
     ("agent.scaffold.comparator=oracle", "agent.scaffold.comparator='oracle': must be one of estimator, critic"),
-    ("agent.name=ppo", "agent.name='ppo': must be one of iac, sr2l, pfm"),
+    ("agent.name=ppo", "agent.name='ppo': must be one of iac, sr2l, planner"),
     ("train.episodes=0", "train.episodes=0: must be an integer in [1, 10000000]"),
     ("agent.sac.gamma=1.5", "agent.sac.gamma=1.5"),
     ("agent.sac.ent_coef=lots", "agent.sac.ent_coef='lots'"),
     ("agent.scaffold.planner_reward=actual", "needs store_action=executed"),
-    ("agent.planner.k_p=-1", "agent.planner.k_p=-1.0: must be a finite number >= 0"),
+    ("planner.k_p=-1", "planner.k_p=-1: must be a finite number >= 0"),
     ("eval.policy=both", "eval.policy='both': must be one of deployed, actor"),
 ])
 def test_impossible_values_name_the_key_and_value(override, message, compose):
@@ -308,4 +308,4 @@ def test_one_set_of_defaults_for_the_env_the_learner_and_the_run():
                                       "gradient_steps", "n_steps")}
     assert model.train_freq.frequency == sac.train_freq and model.ent_coef == sac.ent_coef
     assert model.policy.net_arch == sac.net_arch == [256, 256]
-    assert model.scaffold == run.agent.scaffold and model.planner == PotentialField() == run.agent.planner.build()
+    assert model.scaffold == run.agent.scaffold and model.planner == PotentialField() == run.build_planner()

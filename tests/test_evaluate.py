@@ -27,7 +27,7 @@ def test_summary_by_hand():
 
 
 def test_a_finished_cell_is_not_recomputed(tmp_path, monkeypatch, compose):
-    cfg = compose("agent=pfm", "eval.episodes=3", "pursuers=5", entry="evaluate")
+    cfg = compose("agent=planner", "eval.episodes=3", "pursuers=5", entry="evaluate")
     first = evaluate(cfg, tmp_path)
     assert first["metrics"]["episodes"] == 3 and (tmp_path / "episodes.csv").is_file()
     assert first["policy"] == "pfm" and first["metrics"]["mean_takeover_rate"] is None
@@ -78,12 +78,12 @@ def test_a_run_is_evaluated_with_its_own_observation_model(tmp_path, compose, sm
 
 def test_a_start_region_without_room_for_pursuers_fails_at_start_up(tmp_path, compose):
     with pytest.raises(ConfigError, match="no room for pursuers"):
-        evaluate(compose("agent=pfm", "env.start_size=199", entry="evaluate"), tmp_path)
+        evaluate(compose("agent=planner", "env.start_size=199", entry="evaluate"), tmp_path)
 
 
 @pytest.mark.slow
 def test_multirun_of_two_cells_on_the_cluster_launcher_and_its_resubmission(tmp_path, root):
-    cmd = [sys.executable, "-m", "cep.evaluate", "-m", "sweep=table1", "agent=pfm",
+    cmd = [sys.executable, "-m", "cep.evaluate", "-m", "sweep=table1", "agent=planner",
            "hydra/launcher=local_cluster", "pursuers=10", "ratios=v1_r1,v2_r2", "eval.episodes=4",
            f"hydra.sweep.dir={tmp_path}"]
     proc = subprocess.run(cmd, cwd=root, capture_output=True, text=True, timeout=600)
@@ -133,7 +133,7 @@ def test_a_deploy_value_the_run_cannot_take_is_refused_before_any_job(overrides,
 
 def test_deploy_needs_an_sr2l_run(tmp_path, compose):
     with pytest.raises(ConfigError, match="deploy.beta=5.0: changes the scaffold .* this policy is pfm"):
-        evaluate(compose("agent=pfm", "deploy.beta=5", entry="evaluate"), tmp_path / "pfm")
+        evaluate(compose("agent=planner", "deploy.beta=5", entry="evaluate"), tmp_path / "pfm")
 
 
 def test_a_sweep_composes_each_job_twice_not_three_times(tmp_path, monkeypatch):
@@ -153,7 +153,7 @@ def test_a_sweep_composes_each_job_twice_not_three_times(tmp_path, monkeypatch):
 
     monkeypatch.setattr(ConfigLoaderImpl, "load_sweep_config", counting)
     monkeypatch.setattr(BasicSweeper, "validate_batch_is_legal", BasicSweeper.validate_batch_is_legal)  # restored
-    monkeypatch.setattr(sys, "argv", ["cep.evaluate", "-m", "agent=pfm", "pursuers=10", "ratios=v1_r1,v2_r2",
+    monkeypatch.setattr(sys, "argv", ["cep.evaluate", "-m", "agent=planner", "pursuers=10", "ratios=v1_r1,v2_r2",
                                       "eval.episodes=2", "hydra/launcher=basic", f"hydra.sweep.dir={tmp_path}"])
     entry.main()
     assert len(list(tmp_path.glob("*/evaluation.json"))) == 2

@@ -103,8 +103,8 @@ GOOD = {
     "agent.scaffold.comparator": st.sampled_from(["estimator", "critic"]),
     "agent.scaffold.fade_steps": st.just("null") | _int(1, 10000),
     "agent.scaffold.fade": st.sampled_from(["hard", "linear"]),
-    "agent.planner.k_p": _float(0, 10) | st.sampled_from(["1e300", "1e-300"]),
-    "agent.planner.k_b": _float(0, 10),
+    "planner.k_p": _float(0, 10) | st.sampled_from(["1e300", "1e-300"]),
+    "planner.k_b": _float(0, 10),
     "train.episodes": _int(1, 1000),
     "train.checkpoint_every": _int(0, 100),
     "train.n_envs": _int(1, 8),
@@ -141,7 +141,8 @@ GOOD = {
                                        "[[0,0],[10,10],[10,0],[0,10]]", "[[-60,-60],[60.5,-60],[60,60],[-60,60]]"]),
 }
 #: the groups drawn (each combination is composed by Hydra once: ~0.3 s); ratios are drawn as their two keys
-GROUPS = {"arena": ["rect200", "circle", "l_shape", "star", "hexagon", "vertices"], "agent": ["iac", "sr2l", "pfm"]}
+GROUPS = {"arena": ["rect200", "circle", "l_shape", "star", "hexagon", "vertices"], "agent": ["iac", "sr2l", "planner"],
+          "planner": ["pfm", "pfm_kb1", "straight", "search", "noisy"]}
 #: every group compose_fast recognises
 ALL_GROUPS = {**GROUPS, "ratios": ["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"], "debug": ["smoke"]}
 STRANGE = ["+foo=1", "+env.bar=2", "agent.sac.bta=3", "~pursuers", "~env.dt", "+pursuers=5", "arena.path=x.wkt",
@@ -223,7 +224,7 @@ def play_first_steps(cfg, env) -> None:
     finite and inside the space, rewards finite; SR2L's scaffold decides on the same state."""
     from cep.agents.sr2l import scaffold_step
 
-    planner = cfg.agent.planner.build()
+    planner = cfg.build_planner()
     obs, _ = env.reset(seed=cfg.seed)
     for action in (np.zeros(2, dtype=np.float32), planner.action(env.sensed)):
         assert np.all(np.isfinite(action)), action

@@ -66,7 +66,7 @@ REFUSED = [
     ("arena.center=5", "arena.center"),
     ("train.progress_bar=2", "train.progress_bar"),
     ("agent.sac.learning_rate=nan", "agent.sac.learning_rate"),
-    ("agent=pfm agent.sac.gamma=0.5", "agent.sac.gamma"),  # the planner trains nothing: it would be ignored
+    ("agent=planner agent.sac.gamma=0.5", "agent.sac.gamma"),  # the planner trains nothing: it would be ignored
     ("agent.sac.net_arch=[]" + " agent.sac.batch_size=0", "agent.sac.batch_size"),
     ("seed=0,1", "seed"),  # a sweep without -m
 ]
@@ -122,7 +122,7 @@ def test_the_refusals_say_the_allowed_range():
     assert "must be two finite numbers [x, y]" in str(_refusal("arena.center=[0]"))
     assert "unknown key" in str(_refusal("+foo=1")) and "unknown key" in str(_refusal("+env.bar=2"))
     assert "in [3, 10000]" in str(_refusal("arena=circle arena.resolution=10000000"))
-    assert "agent=pfm trains nothing" in str(_refusal("agent=pfm agent.sac.gamma=0.5"))
+    assert "agent=planner trains nothing" in str(_refusal("agent=planner agent.sac.gamma=0.5"))
 
 
 def test_the_replay_buffer_bound_follows_the_observation_size():
@@ -183,7 +183,7 @@ def test_an_integer_vertex_list_still_meets_the_polygon_checks(compose):
 
 def test_integers_are_accepted_wherever_floats_are(compose):
     cfg = compose("speed_ratio=2", "env.dt=1", "env.start_center=[1,2]", "arena.width=150", "arena.center=[0,1]",
-                  "agent.scaffold.beta=5", "agent.planner.k_p=3")
+                  "agent.scaffold.beta=5", "planner.k_p=3")
     assert (cfg.speed_ratio, cfg.env.dt, cfg.env.start_center, cfg.arena.width) == (2.0, 1.0, [1.0, 2.0], 150.0)
     check_environment(cfg)
 
@@ -227,7 +227,7 @@ def test_a_shapely_polygon_with_a_hole_is_refused_not_filled():
     ("sensing_ratio=1e308", "sensing_ratio"),
     ("env.pursuer_sensing_radius=1e308 sensing_ratio=2", "sensing_ratio"),  # R_e = R_p * R' overflows
     ("env.pursuer_radius=1e-9", "env.pursuer_radius"),
-    ("env.pursuer_radius=5e-324 agent.planner.k_b=0.0", "env.pursuer_radius"),  # found by the fuzz: 0.5 * r == 0
+    ("env.pursuer_radius=5e-324 planner.k_b=0.0", "env.pursuer_radius"),  # found by the fuzz: 0.5 * r == 0
     ("env.k_s=1e300", "env.k_s"),
     ("env.escape_bonus=1e300", "env.escape_bonus"),
     ("arena.width=-5", "arena.width"),
@@ -248,7 +248,7 @@ def test_evaluating_a_model_refuses_env_and_agent_values_that_would_be_ignored(t
     evaluate.check_command([f"model={run}", "pursuers=10", "arena=star"])  # the game's setting is the command's
     for override, key in [("env.n_rays=36", "env.n_rays"), ("env.n_rays=72", "env.n_rays"),
                           ("agent.scaffold.beta=50", "agent.scaffold.beta"),
-                          ("agent.planner.k_b=2", "agent.planner.k_b"), ("agent.sac.gamma=0.5", "agent.sac.gamma"),
+                          ("planner.k_b=2", "planner.k_b"), ("agent.sac.gamma=0.5", "agent.sac.gamma"),
                           ("seed=3", "seed"), ("debug=smoke", "debug")]:
         err = _refusal(f"model={run} {override}", entry="evaluate")
         assert err.name == key, str(err)
@@ -265,7 +265,7 @@ def test_a_multirun_is_checked_job_by_job_before_any_starts():
     train.check_command(["seed=0,1", "debug=smoke"], multirun=True)
     err = _refusal_multi(["pursuers=10,100000", "debug=smoke"])
     assert err.name == "pursuers" and err.value == 100000
-    err = _refusal_multi(["sweep=table1", "agent=pfm", "eval.seed=4294967000"], entry="evaluate")
+    err = _refusal_multi(["sweep=table1", "agent=planner", "eval.seed=4294967000"], entry="evaluate")
     assert err.name == "eval.seed"
 
 
@@ -336,7 +336,7 @@ def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, sm
 @pytest.mark.parametrize("entry, words", [
     ("cep.train", ["agent: iac, pfm, sr2l", "pursuers=30", "resume=<run folder>", "python -m cep.train debug=smoke"]),
     ("cep.evaluate", ["ratios: v15_r15", "model=<run folder or model.zip>", "eval.seed=1000000",
-                      "python -m cep.evaluate agent=pfm"]),
+                      "python -m cep.evaluate agent=planner"]),
 ])
 def test_help_lists_the_groups_the_main_keys_and_examples(tmp_path, entry, words):
     proc = subprocess.run([sys.executable, "-m", entry, "--help"], cwd=tmp_path, capture_output=True, text=True,

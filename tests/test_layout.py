@@ -68,3 +68,11 @@ def test_only_the_config_module_imports_hydra_or_omegaconf():
             if any(n.split(".")[0] in ("hydra", "omegaconf") for n in names):
                 offenders.append(str(path.relative_to(PACKAGE)))
     assert set(offenders) == {"runs/config.py"}, offenders
+
+
+def test_every_package_of_cep_ships_in_the_wheel(root):
+    import tomllib
+
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(PACKAGE.parent).parts) for p in PACKAGE.rglob("__init__.py")}
+    assert found | {"cep.conf"} == listed

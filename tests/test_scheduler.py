@@ -72,21 +72,29 @@ def test_the_reproduction_sweeps_each_policy_after_its_own_training_only(root, t
     spec = importlib.util.spec_from_file_location("reproduce", root / "scripts" / "reproduce.py")
     reproduce = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(reproduce)
-    args = reproduce.argument_parser().parse_args(["--seeds", "0", "1", "--episodes", "7"])
+    args = reproduce.argument_parser().parse_args(["--seeds", "0", "--actor-seeds", "0", "1", "--episodes", "7"])
     runs = reproduce.training_runs(args, tmp_path)
     steps = reproduce.reproduction_steps(args, runs, reproduce.evaluated_policies(args, runs), tmp_path, tmp_path)
     needs = {step.name: step.after for step in steps}
     assert needs == {
-        "train_sr2l_seed0": (), "train_iac_seed0": (), "train_sr2l_seed1": (), "train_iac_seed1": (),
-        "table1_sr2l_seed0": ("train_sr2l_seed0",), "table1_sr2l_seed1": ("train_sr2l_seed1",),
-        "table1_iac_seed0": ("train_iac_seed0",), "table1_iac_seed1": ("train_iac_seed1",),
+        "train_actor_alone_seed0": (), "train_actor_alone_seed1": (), "train_sr2l_seed0": (), "train_sr2l_seed1": (),
+        "train_iac_seed0": (),
+        "table1_sr2l_seed0": ("train_sr2l_seed0",), "table1_iac_seed0": ("train_iac_seed0",),
         "table1_sr2l_actor_seed0": ("train_sr2l_seed0",), "table1_sr2l_actor_seed1": ("train_sr2l_seed1",),
+        "table1_actor_alone_seed0": ("train_actor_alone_seed0",),
+        "table1_actor_alone_seed1": ("train_actor_alone_seed1",),
         "table1_pfm": (), "generalisation_sr2l": ("train_sr2l_seed0",), "generalisation_pfm": (),
         "episode_figures": ("train_sr2l_seed0",)}
-    # the slowest sweeps first among those ready at once; every sweep in one process, with the asked episodes
+    # the longest trainings first; the slowest sweeps first among those ready at once
+    assert [s.name for s in steps][:2] == ["train_actor_alone_seed0", "train_actor_alone_seed1"]
     assert [s.name for s in steps if s.name.endswith("seed0") and s.name.startswith("table1")] == [
-        "table1_sr2l_seed0", "table1_iac_seed0", "table1_sr2l_actor_seed0"]
-    for step in steps:
-        if step.name.startswith(("table1", "generalisation")):
-            assert "hydra/launcher=basic" in step.command and "eval.episodes=7" in step.command
-    assert f"model={runs['iac', 1]}" in dict((s.name, s.command) for s in steps)["table1_iac_seed1"]
+        "table1_sr2l_seed0", "table1_iac_seed0", "table1_actor_alone_seed0", "table1_sr2l_actor_seed0"]
+    commands = {s.name: s.command for s in steps}
+    for name, command in commands.items():
+        if name.startswith(("table1", "generalisation")):  # on the test bank, every cell in one process
+            assert {"hydra/launcher=basic", "eval.episodes=7", "eval.bank=test"} <= set(command), name
+        if name.startswith("train"):  # the actor alone watched on the test bank; nothing else changed
+            assert {"train.eval_every=5", "train.eval_episodes=100", "eval.bank=test"} <= set(command), name
+    assert f"model={runs['iac', 0]}" in commands["table1_iac_seed0"]
+    assert "experiment=study/actor_alone" in commands["train_actor_alone_seed1"]
+    assert "agent=planner" in commands["table1_pfm"] and "sweep=table1" in commands["table1_pfm"]

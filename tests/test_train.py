@@ -12,7 +12,7 @@ from cep.runs.train import Interrupted, train
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("agent, policy", [("iac", "iac"), ("sr2l", "sr2l"), ("pfm", "pfm")])
+@pytest.mark.parametrize("agent, policy", [("iac", "iac"), ("sr2l", "sr2l"), ("planner", "pfm")])
 def test_the_command_line_run_writes_its_files(tmp_path, agent, policy, root):
     proc = subprocess.run([sys.executable, "-m", "cep.train", f"agent={agent}", "debug=smoke",
                            f"hydra.run.dir={tmp_path}"], cwd=root, capture_output=True, text=True, timeout=300)
@@ -23,7 +23,7 @@ def test_the_command_line_run_writes_its_files(tmp_path, agent, policy, root):
     assert metrics["policy"] == policy and metrics["agent"] == agent and metrics["seed"] == 0
     assert (tmp_path / "config.yaml").is_file() and (tmp_path / ".hydra" / "config.yaml").is_file()
     assert (tmp_path / "train.log").is_file()
-    if agent == "pfm":
+    if agent == "planner":
         assert metrics["train"] is None and not (tmp_path / "model.zip").exists()
         return
     assert metrics["train"]["episodes"] == 3

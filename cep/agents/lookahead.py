@@ -1,4 +1,4 @@
-"""The scaffold's comparator over a horizon (beyond the paper; ``agent.scaffold.lookahead``).
+"""The scaffold's comparator over a horizon (beyond the paper; ``agent.scaffold.lookahead``), for any planner.
 
 Algorithm 1 scores the actor's and the planner's action by their predicted one-step rewards. With
 ``lookahead = H > 1`` each action is scored by its predicted return over H steps instead: the action
@@ -8,7 +8,10 @@ those that leave the evader's range drop out, and none that it does not sense no
 rollout ends at a predicted escape, at a predicted capture (which costs ``capture_cost`` on top of
 the step's reward: without it a capture would end the regret and look attractive) or at the
 time-out. With ``H = 1`` it is the one-step estimate, less ``capture_cost`` where that predicts a capture.
-:func:`compare_with_planner` gives the scaffold all it compares for one env in one compiled call.
+
+:func:`compare_with_planner` gives the scaffold all it compares for one env. A planner with a compiled kernel
+(:mod:`cep.agents.planner.kernels`) is compared in one compiled call; any other planner through the same steps in
+Python, its ``action`` called on each predicted state (the same numbers, at the planner's own speed).
 """
 
 from __future__ import annotations
@@ -18,101 +21,111 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from cep.agents.planner import PotentialField, direction
+from cep.agents.planner import kernel_of
+from cep.agents.planner.kernels import (RolloutModel, Situation, planner_direction, predicted_step, rollout_model,
+                                        situation, still_sensed)
 from cep.sim.geometry import Boundary
-from cep.sim.reward import predicted_transition, step_reward
 from cep.sim.types import RewardParams, Sensed
 
 
 class Comparison(NamedTuple):
     """The scaffold's inputs for one env and step (:func:`compare_with_planner`)."""
 
-    planner_action: np.ndarray  # (2,) float32, PotentialField.action
+    planner_action: np.ndarray  # (2,) float32, the planner's action
     r_r: float  # the actor action's one-step estimate (cep.sim.reward.predict_reward)
     r_p: float  # the planner action's
     score_r: float  # the actor action's predicted return over the horizon (predicted_return); r_r at horizon 1
     score_p: float  # the planner action's
 
 
-def predicted_return(sensed: Sensed, action: np.ndarray, planner: PotentialField, boundary: Boundary,
-                     params: RewardParams, horizon: int, capture_cost: float) -> float:
+def predicted_return(sensed: Sensed, action: np.ndarray, planner, boundary: Boundary, params: RewardParams,
+                     horizon: int, capture_cost: float) -> float:
     """The predicted (undiscounted) return of ``action`` then the planner's actions, over ``horizon`` steps."""
-    return _rollout(float(sensed.t), float(params.t_max), np.asarray(sensed.evader_position, dtype=np.float64),
-                    np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
-                    np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64),
-                    float(sensed.boundary_distance), np.asarray(action, dtype=np.float64), int(horizon),
-                    float(planner.k_p), float(planner.k_b), params.evader_max_speed, params.evader_sensing_radius,
-                    params.dt, params.capture_radius, params.sign, params.escape_bonus, params.capture_penalty,
-                    float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
+    model = rollout_model(params, boundary, capture_cost)
+    kernel = kernel_of(planner)
+    action = np.asarray(action, dtype=np.float64)
+    if kernel is not None:
+        return _estimate_and_return(situation(sensed), action, int(horizon), model, kernel.kind, kernel.params)[1]
+    return _estimate_and_return_py(sensed, action, int(horizon), model, planner)[1]
 
 
-def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner: PotentialField, boundary: Boundary,
+def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner, boundary: Boundary,
                          params: RewardParams, horizon: int, capture_cost: float) -> Comparison:
-    """The planner's action, both one-step estimates and (``horizon > 1``) both predicted returns in one compiled
-    call: the same numbers as ``planner.action``, ``predict_reward`` and :func:`predicted_return` one by one, which
-    cost SR2L's scaffold ~5 Python calls an env and step (a quarter of a deployed policy's evaluation time)."""
-    ax, ay, r_r, r_p, score_r, score_p = _compare(
-        float(sensed.t), float(params.t_max), np.asarray(sensed.evader_position, dtype=np.float64),
-        np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
-        np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64), float(sensed.boundary_distance),
-        np.asarray(sensed.nearest_boundary_point, dtype=np.float64), np.asarray(actor_action, dtype=np.float64),
-        int(horizon), float(planner.k_p), float(planner.k_b), params.evader_max_speed, params.evader_sensing_radius,
-        params.dt, params.capture_radius, params.sign, params.escape_bonus, params.capture_penalty,
-        float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
-    return Comparison(np.array((ax, ay), dtype=np.float32), r_r, r_p, score_r, score_p)
+    """The planner's action, both one-step estimates and (``horizon > 1``) both predicted returns: the same numbers
+    as ``planner.action``, ``predict_reward`` and :func:`predicted_return` one by one, in one compiled call where the
+    planner has a kernel (~5 Python calls an env and step fewer for SR2L's scaffold)."""
+    model = rollout_model(params, boundary, capture_cost)
+    actor_action = np.asarray(actor_action, dtype=np.float64)
+    kernel = kernel_of(planner)
+    if kernel is not None:
+        ax, ay, r_r, r_p, score_r, score_p = _compare(situation(sensed), actor_action, int(horizon), model,
+                                                      kernel.kind, kernel.params)
+        return Comparison(np.array((ax, ay), dtype=np.float32), r_r, r_p, score_r, score_p)
+    planner_action = np.asarray(planner.action(sensed), dtype=np.float32)
+    r_r, score_r = _estimate_and_return_py(sensed, actor_action, int(horizon), model, planner)
+    r_p, score_p = _estimate_and_return_py(sensed, planner_action.astype(np.float64), int(horizon), model, planner)
+    if horizon <= 1:
+        score_r, score_p = r_r, r_p
+    return Comparison(planner_action, r_r, r_p, score_r, score_p)
 
 
 @njit(cache=True)
-def _compare(t, t_max, evader, pursuers, velocities, boundary_distance, boundary_point, actor_action, horizon, k_p,
-             k_b, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost,
-             edge_starts, edge_vectors, inv_edge_sq):
-    ax, ay = direction(evader, pursuers, boundary_point, k_p, k_b)
+def _compare(s, actor_action, horizon, model, kind, params):
+    ax, ay = planner_direction(kind, params, s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance,
+                               s.boundary_point, model)
     ax, ay = np.float32(ax), np.float32(ay)  # the planner's action is float32 (the env's action space)
-    r_r, score_r = _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance,
-                                        np.ascontiguousarray(actor_action), horizon, k_p, k_b, evader_max_speed,
-                                        max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
-                                        capture_cost, edge_starts, edge_vectors, inv_edge_sq)
-    r_p, score_p = _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance,
-                                        np.array((np.float64(ax), np.float64(ay))), horizon, k_p, k_b,
-                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
-                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
+    r_r, score_r = _estimate_and_return(s, np.ascontiguousarray(actor_action), horizon, model, kind, params)
+    r_p, score_p = _estimate_and_return(s, np.array((np.float64(ax), np.float64(ay))), horizon, model, kind, params)
     if horizon <= 1:  # the paper's comparator: the one-step estimates themselves
         score_r, score_p = r_r, r_p
     return ax, ay, r_r, r_p, score_r, score_p
 
 
 @njit(cache=True)
-def _rollout(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b, evader_max_speed,
-             max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost, edge_starts,
-             edge_vectors, inv_edge_sq):
-    return _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b,
-                                evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
-                                capture_cost, edge_starts, edge_vectors, inv_edge_sq)[1]
-
-
-@njit(cache=True)
-def _estimate_and_return(t, t_max, evader, pursuers, velocities, boundary_distance, action, horizon, k_p, k_b,
-                         evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty,
-                         capture_cost, edge_starts, edge_vectors, inv_edge_sq):
-    """``action``'s one-step estimate (its first step's reward) and its predicted return over ``horizon`` steps."""
+def _estimate_and_return(s, action, horizon, model, kind, params):
+    """``action``'s one-step estimate (its first step's reward) and its predicted return over ``horizon`` steps,
+    the compiled planner ``kind`` acting after the first."""
+    t, evader, pursuers, velocities, boundary_distance = s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance
     total, estimate = 0.0, 0.0
     for step in range(horizon):
-        r, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_transition(
-            t + 1.0, t_max, evader, pursuers, velocities, boundary_distance, action, evader_max_speed, max_range, dt,
-            capture_radius, edge_starts, edge_vectors, inv_edge_sq)
-        reward = step_reward(r, escaped, captured, sign, escape_bonus, capture_penalty)
+        reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
+            t, evader, pursuers, velocities, boundary_distance, action, model)
         if step == 0:
             estimate = reward
         total += reward
         if captured:
-            return estimate, total - capture_cost
+            return estimate, total - model.capture_cost
         t += 1.0
-        if escaped or t >= t_max:
+        if escaped or t >= model.t_max:
             return estimate, total
         boundary_distance = boundary_next
-        dx, dy = pursuers[:, 0] - evader[0], pursuers[:, 1] - evader[1]
-        sensed = np.sqrt(dx * dx + dy * dy) <= max_range
-        pursuers, velocities = pursuers[sensed], velocities[sensed]
-        ax, ay = direction(evader, pursuers, np.array((bx, by)), k_p, k_b)
+        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
+        ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance,
+                                   np.array((bx, by)), model)
         action = np.array((ax, ay))
+    return estimate, total
+
+
+def _estimate_and_return_py(sensed: Sensed, action: np.ndarray, horizon: int, model: RolloutModel, planner):
+    """:func:`_estimate_and_return` for a planner without a kernel: the same steps, its ``action`` asked in Python on
+    each predicted state (a :class:`cep.sim.types.Sensed` of the predicted pursuers, evader and boundary)."""
+    s: Situation = situation(sensed)
+    t, evader, pursuers, velocities, boundary_distance = s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance
+    total, estimate = 0.0, 0.0
+    for step in range(horizon):
+        reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
+            t, evader, pursuers, velocities, boundary_distance, action, model)
+        if step == 0:
+            estimate = reward
+        total += reward
+        if captured:
+            return estimate, total - model.capture_cost
+        t += 1.0
+        if escaped or t >= model.t_max:
+            return estimate, total
+        boundary_distance = boundary_next
+        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
+        predicted = Sensed(int(t), evader, pursuers, velocities, boundary_distance, np.array((bx, by)),
+                           sensed.reward_params, sensed.boundary)
+        action = np.asarray(planner.action(predicted), dtype=np.float64)
     return estimate, total

@@ -13,7 +13,7 @@ from typing import Protocol, Sequence
 
 import numpy as np
 
-from cep.agents.planner import PotentialField
+from cep.agents.planner import Planner
 from cep.agents.sr2l import SR2L, Scaffold, scaffold_step
 from cep.sim.env import ConfinementEscapeEnv
 
@@ -24,7 +24,8 @@ SR2L_MODES = ("deployed", "actor")
 class Policy(Protocol):
     """Maps a batch of observations and their (unwrapped) envs to actions.
 
-    ``label`` names the policy in results (``pfm``, ``iac``, ``sr2l`` deployed, ``sr2l_actor``).
+    ``label`` names the policy in results (a planner's name such as ``pfm``, ``iac``, ``sr2l`` deployed,
+    ``sr2l_actor``).
     """
 
     label: str
@@ -35,10 +36,10 @@ class Policy(Protocol):
 
 
 class PlannerPolicy:
-    """The potential field alone (``agent=pfm``), from what each evader senses."""
+    """A planner alone (``agent=planner``), from what each evader senses; labelled by the planner's name."""
 
-    def __init__(self, planner: PotentialField, label: str = "pfm"):
-        self.planner, self.label = planner, label
+    def __init__(self, planner: Planner, label: str | None = None):
+        self.planner, self.label = planner, label or getattr(planner, "name", "planner")
 
     def act(self, obs, envs):
         return np.stack([self.planner.action(env.sensed) for env in envs]), None

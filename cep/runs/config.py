@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any, Callable, List, Mapping, Optional, Sequence
 
 import cep.conf
-from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
@@ -41,7 +40,9 @@ from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
-AGENTS = ("iac", "sr2l", "pfm")
+AGENTS = ("iac", "sr2l", "planner")
+#: the planner of conf/planner/pfm.yaml, the default scaffold: the potential field with k_b = 10
+DEFAULT_PLANNER = {"_target_": "cep.agents.planner.PotentialField", "k_p": 1.0, "k_b": 10.0}
 TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: the distillation's limits (train.distil_*): enough for any use measured (4 rounds of 500 episodes, 10 epochs), not
 #: a run of days by a typo
@@ -353,24 +354,66 @@ class SACConfig:
                 "ent_coef": ent_coef if ent_coef.startswith("auto") else float(ent_coef)}
 
 
-@dataclass
-class PlannerConfig:
-    """The potential field (Eq. F_net) gains; the planner checks them."""
+def group_option(group: str, name: str) -> dict:
+    """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none)."""
+    from omegaconf import OmegaConf
 
-    k_p: float = 1.0  # repulsion from each sensed pursuer, >= 0
-    k_b: float = 10.0  # attraction to the nearest boundary point, >= 0 (why 10: cep.agents.planner.PotentialField)
+    options = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    checks.require(name in options, group, name, f"must be one of {', '.join(options)} (the files of conf/{group}/)")
+    return OmegaConf.to_container(OmegaConf.load(CONF_DIR / group / f"{name}.yaml"), resolve=True)
 
-    def build(self) -> PotentialField:
-        with config_keys("agent.planner."):
-            return PotentialField(self.k_p, self.k_b)
+
+def build_planner(spec: Mapping, key: str = "planner"):
+    """The planner a ``planner`` config describes: ``_target_`` (a class or function, of cep or of the user's own
+    module) called with the other keys, a nested mapping with a ``_target_`` of its own built first (``Noisy``'s
+    ``base``). A ConfigError names the key at fault: the target that cannot be imported, an argument it does not
+    take, a value it refuses, or a result without ``action``."""
+    if not (isinstance(spec, Mapping) and isinstance(spec.get("_target_"), str)):
+        raise ConfigError(f"{key}._target_", spec.get("_target_") if isinstance(spec, Mapping) else spec,
+                          "a planner config names its class or function in _target_ (conf/planner/)")
+    target = _locate(spec["_target_"], f"{key}._target_")
+    kwargs = {name: build_planner(value, f"{key}.{name}") if isinstance(value, Mapping) and "_target_" in value
+              else value for name, value in spec.items() if name != "_target_"}
+    try:
+        planner = target(**kwargs)
+    except ParameterError as err:
+        raise ConfigError(f"{key}.{err.name}", err.value, err.allowed) from None
+    except TypeError as err:
+        unexpected = re.search(r"unexpected keyword argument '(\w+)'", str(err))
+        name = unexpected.group(1) if unexpected else "_target_"
+        raise ConfigError(f"{key}.{name}", kwargs.get(name, spec["_target_"]),
+                          f"{spec['_target_']} does not take it: {err}") from None
+    if not callable(getattr(planner, "action", None)):
+        raise ConfigError(f"{key}._target_", spec["_target_"], "must build a planner: an object with action(sensed) "
+                          "(cep.agents.planner.base)")
+    return planner
+
+
+def _locate(path: str, key: str):
+    """The object at a dotted ``path`` (``package.module.Class``): the longest importable module, then attributes."""
+    import importlib
+
+    parts = path.split(".")
+    for cut in range(len(parts) - 1, 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        try:
+            for name in parts[cut:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            break
+        return obj
+    raise ConfigError(key, path, "cannot be imported: no module of that path holds it (is its folder on "
+                      "PYTHONPATH?)")
 
 
 @dataclass
 class AgentConfig:
-    name: str = "sr2l"  # iac | sr2l | pfm
+    name: str = "sr2l"  # iac | sr2l | planner (the planner alone: no training)
     sac: SACConfig = field(default_factory=SACConfig)
     scaffold: Scaffold = field(default_factory=Scaffold)  # SR2L's scaffold and its ablations (cep.agents.sr2l)
-    planner: PlannerConfig = field(default_factory=PlannerConfig)
 
     def check(self, obs_size: int = 72) -> None:
         with config_keys():
@@ -390,7 +433,6 @@ class AgentConfig:
         with config_keys():  # extra transitions from one state would break SB3's n-step sequences
             checks.require(self.sac.n_steps == 1 or self.scaffold.store_action != "both", "agent.sac.n_steps",
                            self.sac.n_steps, "must be 1 with agent.scaffold.store_action=both")
-        self.planner.build()
 
 
 @dataclass
@@ -498,6 +540,9 @@ class Config:
 
     arena: ArenaConfig = field(default_factory=ArenaConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
+    # the planner that scaffolds SR2L or plays alone (agent=planner): conf/planner/<name>.yaml, a _target_ and its
+    # arguments (cep.agents.planner; a class of your own module too, docs/planners.md); null: the potential field
+    planner: Any = None
     env: EnvConfig = field(default_factory=EnvConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     pursuers: int = 30  # number of pursuers m, in [0, 1000] (cep.sim.env.MAX_PURSUERS: ~1 us each per substep)
@@ -523,7 +568,24 @@ class Config:
                 section.check()
             self._check_derived()
         self.agent.check(self.env.observation_size)
+        with config_keys():
+            self._check_planner()
         return self
+
+    def _check_planner(self) -> None:
+        from omegaconf import OmegaConf
+
+        if OmegaConf.is_config(self.planner):
+            self.planner = OmegaConf.to_container(self.planner, resolve=True)
+        if self.planner is None:
+            self.planner = dict(DEFAULT_PLANNER)
+        checks.require(self.agent.name != "iac" or self.planner == DEFAULT_PLANNER, "planner", self.planner,
+                       "IAC has no planner: the planner scaffolds SR2L (agent=sr2l) or plays alone (agent=planner)")
+        build_planner(self.planner)
+
+    def build_planner(self):
+        """The run's planner (:func:`build_planner`)."""
+        return build_planner(DEFAULT_PLANNER if self.planner is None else self.planner)
 
     def _sections(self) -> list:
         return []
@@ -601,8 +663,8 @@ class TrainRun(Config):
         return [self.train, _RunBanks(self), _DistilNeedsScaffold(self.train.distil_rounds, self.agent.name)]
 
     def ignored(self, key: str) -> str | None:
-        if self.agent.name == "pfm" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
-            return "agent=pfm trains nothing: its run is the evaluation of the planner (eval.*, agent.planner.*)"
+        if self.agent.name == "planner" and (key == "seed" or key.startswith(("train.", "agent.sac."))):
+            return "agent=planner trains nothing: its run is the evaluation of the planner (eval.*, planner.*)"
         return super().ignored(key)
 
 
@@ -678,7 +740,7 @@ class DeployConfig:
 class EvaluateRun(Config):
     """``python -m cep.evaluate`` (conf/evaluate.yaml)."""
 
-    model: Optional[str] = None  # a trained run folder (or its model.zip) to evaluate; null with agent=pfm
+    model: Optional[str] = None  # a trained run folder (or its model.zip) to evaluate; null with agent=planner
     deploy: DeployConfig = field(default_factory=DeployConfig)  # deploy.beta, deploy.lookahead: see DeployConfig
 
     def _sections(self) -> list:
@@ -804,6 +866,20 @@ KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate"
                             "eval.bank": "tuning"}
 
 
+def _as_today(raw) -> None:
+    """A run config written before the planner was a config group (agent.planner.k_p / k_b, agent=pfm), in today's
+    keys: the same potential field as ``planner``, agent=planner for the planner alone."""
+    agent = raw.get("agent")
+    if agent is None:
+        return
+    if "planner" in agent and "planner" not in raw:
+        raw["planner"] = {"_target_": DEFAULT_PLANNER["_target_"], **agent["planner"]}
+    if "planner" in agent:
+        del agent["planner"]
+    if agent.get("name") == "pfm":
+        agent["name"] = "planner"
+
+
 def load_run_config(run_dir: str | Path) -> TrainRun:
     """The typed config a run folder was made with (its ``config.yaml``), checked again.
 
@@ -823,6 +899,8 @@ def _read_run_config(run_dir: str, path: str, *version: int) -> TrainRun:
     except Exception as err:  # yaml's errors are of several types
         raise ConfigError("run folder", run_dir, f"its config.yaml cannot be read: {err}") from None
     agent = raw.get("agent") if OmegaConf.is_dict(raw) else None
+    if OmegaConf.is_dict(agent):
+        _as_today(raw)
     if OmegaConf.is_dict(agent) and agent.get("name") != "sr2l" and "scaffold" in agent:
         # the scaffold took no part in this run: its values are the defaults of the version that wrote the file
         del agent["scaffold"]

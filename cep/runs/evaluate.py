@@ -3,13 +3,14 @@
     python -m cep.evaluate model=outputs/.../<run>                     # an SR2L run, deployed (actor + scaffold)
     python -m cep.evaluate model=outputs/.../<run> eval.policy=actor   # its actor alone
     python -m cep.evaluate agent=iac model=outputs/.../<run>           # an IAC run (the name labels the results)
-    python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1            # the planner in a Table 1 cell
+    python -m cep.evaluate agent=planner pursuers=50 ratios=v1_r1        # the planner (PFM) in a Table 1 cell
+    python -m cep.evaluate agent=planner planner=search                  # another planner alone
     python -m cep.evaluate model=<run> arena=star eval.episodes=1000
     python -m cep.evaluate model=<run> deploy.lookahead=3 deploy.beta=0   # the same actor, another test-time scaffold
 
 Any arena, pursuer count and ratios can be set; ``env.*`` (the observation and reward model)
 comes from the run's own config, so the policy sees what it was trained on (with ``model=``, a
-value given for ``env.*``, ``agent.sac.*``, ``agent.scaffold.*`` or ``agent.planner.*`` is refused; an SR2L run can be
+value given for ``env.*``, ``agent.sac.*``, ``agent.scaffold.*`` or ``planner.*`` is refused; an SR2L run can be
 deployed with another ``deploy.beta`` or ``deploy.lookahead`` than it was trained with). Episodes run in
 lockstep batches (one batched network call per step). The output folder gets ``evaluation.json``
 (:func:`evaluate_policy`'s result: rates with 95% Wilson intervals, mean escape time, mean reward
@@ -78,12 +79,12 @@ def evaluate_policy(policy: Policy, cfg: Config, env_kwargs: dict,
 def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[EvaluateRun, Path | None]:
     """The config to evaluate in (the run's own ``env.*`` for ``model=<run>``) and the model's zip, checked.
 
-    A run brings its ``env.*`` and its agent's settings (``agent.sac``, ``agent.scaffold``, ``agent.planner``):
+    A run brings its ``env.*`` and its agent's settings (``agent.sac``, ``agent.scaffold``, ``planner``):
     a value of those that differs from the schema's default, or a key among ``overridden`` (the command line's
     keys), would be ignored, so it is refused. Raises ConfigError.
     """
     if cfg.model is None:
-        if cfg.agent.name != "pfm":
+        if cfg.agent.name != "planner":
             raise ConfigError("model", None, f"agent={cfg.agent.name} needs model=<a trained run folder or model.zip>")
         return cfg, None
     try:
@@ -102,7 +103,12 @@ def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[Eva
     except ConfigError as err:  # a model.zip outside its run folder: its env and agent settings are unknown
         raise ConfigError("model", cfg.model, f"{err.name}={err.value}: {err.allowed}") from None
     default = EvaluateRun()
-    for section in ("env", "agent.sac", "agent.scaffold", "agent.planner"):
+    given = [key for key in overridden if key.split(".")[0] == "planner"]
+    if given or cfg.planner != default.check().planner:
+        key = given[0] if given else "planner"
+        raise ConfigError(key, _planner_value(cfg.planner, key), f"with model=, the planner comes from the run "
+                          f"({run.planner!r} there): leave planner out")
+    for section in ("env", "agent.sac", "agent.scaffold"):
         mine, schema = _section(cfg, section), _section(default, section)
         for key, value in asdict(mine).items():
             if value != asdict(schema)[key] or f"{section}.{key}" in overridden:
@@ -110,6 +116,13 @@ def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[Eva
                                   f"config ({section}.{key}={asdict(_section(run, section))[key]!r} there): "
                                   "leave it out")
     return replace(cfg, env=run.env), zip_path
+
+
+def _planner_value(planner: dict, key: str):
+    """The value of ``key`` (``planner`` or ``planner.<...>``) in a planner config, for a message."""
+    for part in key.split(".")[1:]:
+        planner = planner.get(part, "?") if isinstance(planner, dict) else "?"
+    return planner
 
 
 def _section(cfg, dotted: str):
@@ -123,7 +136,7 @@ def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
 
     ``model=<run>``: its policy (``eval.policy``), in the command line's arena, pursuers and ratios
     but with the run's own ``env.*`` (:func:`resolve_model`) and, for an SR2L run deployed, ``deploy.*`` in its
-    scaffold (:func:`redeploy`); agent=pfm: the planner.
+    scaffold (:func:`redeploy`); agent=planner: the planner.
     """
     cfg, zip_path = resolve_model(cfg)
     return build_policy(cfg, zip_path), cfg, None if zip_path is None else str(zip_path)
@@ -132,7 +145,7 @@ def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:
 def build_policy(cfg: EvaluateRun, zip_path: Path | None) -> Policy:
     """The planner (no model) or the model's ``eval.policy``, with ``deploy.*`` in its scaffold; ``cfg`` resolved."""
     if zip_path is None:
-        policy = PlannerPolicy(cfg.agent.planner.build())
+        policy = PlannerPolicy(cfg.build_planner())
     else:
         policy = load_policy(zip_path, cfg.eval.policy, cfg.device)
     redeploy(policy, cfg.deploy)

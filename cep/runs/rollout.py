@@ -16,7 +16,6 @@ import ast
 import json
 from pathlib import Path
 
-from cep.agents.planner import PotentialField
 from cep.agents.policies import SR2L_MODES, PlannerPolicy, load_policy, model_path
 from cep.runs.episodes import run_episodes
 from cep.sim.render import write_gif
@@ -69,6 +68,7 @@ def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m cep.rollout", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--model", type=_model, help="a trained run folder or its model.zip; the planner if omitted")
+    parser.add_argument("--planner", default="pfm", help="the planner played without --model: a conf/planner/ option")
     parser.add_argument("--policy", choices=SR2L_MODES, default="deployed", help="how an SR2L run acts")
     parser.add_argument("--seed", type=_integer(0, 2**32 - 1), default=0)
     parser.add_argument("--arena", help="an arena preset (default: rect200, or the run's arena)")
@@ -92,8 +92,13 @@ def main(argv: list[str] | None = None) -> dict:
         except Exception as err:  # a damaged or foreign zip: SB3 and zipfile raise several types
             parser.error(f"argument --model: {args.model} is not a readable SB3 model: {err}")
     else:
+        from cep.runs.config import ConfigError, build_planner, group_option
+
         env_kwargs = {"arena": "rect200", "n_pursuers": 30}
-        policy = PlannerPolicy(PotentialField())
+        try:
+            policy = PlannerPolicy(build_planner(group_option("planner", args.planner)))
+        except ConfigError as err:
+            parser.error(f"argument --planner: {err}")
     if args.arena is not None:
         env_kwargs["arena"] = args.arena
     if args.pursuers is not None:

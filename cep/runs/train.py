@@ -2,7 +2,8 @@
 
     python -m cep.train                                    # SR2L on the paper's default environment
     python -m cep.train agent=iac arena=circle pursuers=50 speed_ratio=1 sensing_ratio=2
-    python -m cep.train agent=pfm                          # evaluate the planner (no training)
+    python -m cep.train agent=planner planner=search       # evaluate a planner (no training)
+    python -m cep.train agent=sr2l planner=straight        # SR2L scaffolded by another planner
     python -m cep.train debug=smoke                        # a whole run in well under a minute
     python -m cep.train resume=outputs/2026-12-13/10-00-00_train_sr2l   # continue an interrupted run
     python -m cep.train -m hydra/launcher=joblib seed=0,1 agent=iac,sr2l debug=smoke
@@ -104,7 +105,7 @@ def build_model(cfg: TrainRun, venv, run_dir: Path | None = None):
     kwargs = dict(policy="MlpPolicy", env=venv, seed=cfg.seed, device=cfg.device, verbose=0,
                   **cfg.agent.sac.sb3_kwargs())
     if cfg.agent.name == "sr2l":  # SR2L chooses its own seeded buffer
-        kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.agent.planner.build(),
+        kwargs.update(scaffold=cfg.agent.scaffold, planner=cfg.build_planner(),
                       capture_penalty=training_capture_penalty(cfg))
     else:  # IAC's buffer samples with a generator of the run's (cep.agents.buffers), not NumPy's global one
         kwargs["replay_buffer_class"], kwargs["replay_buffer_kwargs"] = seeded_buffer(
@@ -124,7 +125,7 @@ def _attach_logger(model, run_dir: Path) -> None:
 
 
 def train(cfg: TrainRun, run_dir: str | Path) -> dict:
-    """Train (or, for agent=pfm, only evaluate) in ``run_dir``; returns and writes ``metrics.json``."""
+    """Train (or, for agent=planner, only evaluate) in ``run_dir``; returns and writes ``metrics.json``."""
     import torch
 
     run_dir = Path(run_dir)
@@ -136,8 +137,8 @@ def train(cfg: TrainRun, run_dir: str | Path) -> dict:
     torch.set_num_threads(cfg.torch_threads)
     env_kwargs = check_environment(cfg)
     save_run_config(cfg, run_dir / "config.yaml")
-    if cfg.agent.name == "pfm":
-        policy, train_info = PlannerPolicy(cfg.agent.planner.build()), None
+    if cfg.agent.name == "planner":
+        policy, train_info = PlannerPolicy(cfg.build_planner()), None
     else:
         model, rows, train_info = _train_model(cfg, env_kwargs, run_dir)
         train_info["episodes"] = len(rows)
@@ -164,7 +165,7 @@ def _finished_metrics(cfg: TrainRun, run_dir: Path) -> dict | None:
     except (OSError, ValueError):  # written atomically, so only damaged from outside: the run is finished again
         log.warning("%s is unreadable: finishing the run again from its checkpoint", path)
         return None
-    if cfg.agent.name != "pfm" and ((metrics.get("train") or {}).get("episodes", 0) < cfg.train.episodes):
+    if cfg.agent.name != "planner" and ((metrics.get("train") or {}).get("episodes", 0) < cfg.train.episodes):
         return None  # a larger budget than the finished run's: resume it
     return metrics
 

@@ -287,7 +287,7 @@ class ConfinementEscapeEnv(gym.Env):
         self._lidar = cast_rays(self.world, e, self._ray_dirs, self.evader_sensing_radius, self._cast_out[:n_cast])
         self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
-                              d_b, self._nearest_boundary)
+                              d_b, self._nearest_boundary, self.reward_params, self.boundary)
         if self.observation != "state":
             n, motion = self.n_rays, self.observation == "motion"
             previous = self._d_l.astype(np.float32) if motion and not first else None  # before it is overwritten

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
@@ -23,9 +23,11 @@ class RewardParams:
 
 
 class Sensed(NamedTuple):
-    """What the evader senses at step ``t``: itself, the pursuers within ``R_e`` and the boundary.
+    """What the evader senses at step ``t``: itself, the pursuers within ``R_e`` and the boundary; and what it knows
+    of itself and of the arena: its reward's constants (its top speed, its range R_e, dt, the horizon) and the
+    boundary's geometry.
 
-    The input of the potential-field planner and of SR2L's one-step reward estimator.
+    The input of every planner (cep.agents.planner) and of SR2L's one-step reward estimator.
     """
 
     t: int
@@ -34,3 +36,5 @@ class Sensed(NamedTuple):
     pursuer_velocities: np.ndarray  # (k, 2)
     boundary_distance: float  # signed d_b, positive inside
     nearest_boundary_point: np.ndarray  # (2,)
+    reward_params: Optional["RewardParams"] = None  # the evader's own constants (the env fills them in)
+    boundary: Optional[Any] = None  # the arena's cep.sim.geometry.Boundary (the env fills it in)

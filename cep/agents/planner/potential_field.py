@@ -1,7 +1,7 @@
-"""The potential field method (PFM, paper Eq. F_net): the SR2L scaffold and a baseline agent.
+"""The potential field method (PFM, paper Eq. F_net): SR2L's default scaffold and a baseline of its own.
 
-It sees only what the evader senses (a :class:`cep.sim.types.Sensed`): the pursuers within ``R_e``
-and the nearest boundary point. No torch, no SB3.
+It sees only what the evader senses (a :class:`cep.sim.types.Sensed`): the pursuers within ``R_e`` and the nearest
+boundary point. No torch, no SB3.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
+from cep.agents.planner.base import PlannerKernel
 from cep.sim import checks
 from cep.sim.types import Sensed
 
@@ -23,17 +24,26 @@ _EPS = 1e-9
 class PotentialField:
     """F = sum_i (k_p / d_i^2) d_hat_i + (k_b / d_b^2) d_hat_b; the action is F's direction at full speed.
 
-    ``d_hat_i`` points away from pursuer i, ``d_hat_b`` towards the nearest boundary point.
+    ``d_hat_i`` points away from pursuer i, ``d_hat_b`` towards the nearest boundary point. Where it fails: between
+    pursuers whose pushes cancel it stops in the field's local minimum, and a pursuer as fast as the evader that it
+    runs from may still catch it (it looks no step ahead).
     """
 
     k_p: float = 1.0
-    # the paper gives no gains; only k_b / k_p matters. 10: PFM's best mean escape over Table 1 on a tuning seed
-    # bank, with no time-outs (k_b = 1 left PFM in the field's local minima between slow pursuers; README)
+    # the paper gives no gains; only k_b / k_p matters. 10: PFM's best mean escape over Table 1 on the tuning bank,
+    # with no time-outs (k_b = 1 leaves it in the field's local minima between slow pursuers; docs/deviations.md)
     k_b: float = 10.0
+    name: str = "pfm"
 
     def __post_init__(self):
         checks.number("k_p", self.k_p, low=0.0)
         checks.number("k_b", self.k_b, low=0.0)
+
+    @property
+    def kernel(self) -> PlannerKernel:
+        from cep.agents.planner.kernels import POTENTIAL_FIELD
+
+        return PlannerKernel(POTENTIAL_FIELD, np.array((self.k_p, self.k_b)))
 
     def force(self, sensed: Sensed) -> np.ndarray:
         """Eq. (F_net) at the evader's position."""

@@ -1,2 +1,0 @@
-# The potential field planner alone: no training, evaluated through the same run machinery.
-name: pfm

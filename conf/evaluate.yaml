@@ -7,6 +7,7 @@ defaults:
   - arena: rect200
   - agent: sr2l
   - planner: pfm
+  - pursuit: paper
   - ratios: null
   - experiment: null
   - sweep: null

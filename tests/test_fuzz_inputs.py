@@ -142,7 +142,8 @@ GOOD = {
 }
 #: the groups drawn (each combination is composed by Hydra once: ~0.3 s); ratios are drawn as their two keys
 GROUPS = {"arena": ["rect200", "circle", "l_shape", "star", "hexagon", "vertices"], "agent": ["iac", "sr2l", "planner"],
-          "planner": ["pfm", "pfm_kb1", "straight", "search", "noisy"]}
+          "planner": ["pfm", "pfm_kb1", "straight", "search", "noisy"],
+          "pursuit": ["paper", "intercept", "guard", "converge"]}
 #: every group compose_fast recognises
 ALL_GROUPS = {**GROUPS, "ratios": ["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"], "debug": ["smoke"]}
 STRANGE = ["+foo=1", "+env.bar=2", "agent.sac.bta=3", "~pursuers", "~env.dt", "+pursuers=5", "arena.path=x.wkt",

@@ -43,7 +43,8 @@ def test_straight_heads_exactly_at_the_nearest_boundary_point(make_env, still_pu
         for _ in range(5):
             s = sensed_of(env)
             np.testing.assert_allclose(StraightToBoundary().action(s), PotentialField(k_p=0.0).action(s), atol=1e-7)
-            env.step(env.action_space.sample())
+            if any(env.step(env.action_space.sample())[2:4]):
+                break
 
 
 def test_noisy_at_zero_is_its_base_bit_for_bit_and_at_one_ignores_it(make_env):

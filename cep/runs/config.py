@@ -34,15 +34,18 @@ from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
-from cep.sim import checks
+from cep.sim import checks, plugins
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
+from cep.sim.pursuit import pursuit_strategy
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "planner")
 #: the planner of conf/planner/pfm.yaml, the default scaffold: the potential field with k_b = 10
 DEFAULT_PLANNER = {"_target_": "cep.agents.planner.PotentialField", "k_p": 1.0, "k_b": 10.0}
+#: the pursuers of conf/pursuit/paper.yaml, the default (a config that leaves pursuit null plays the same)
+PAPER_PURSUIT = {"_target_": "cep.sim.pursuit.PaperPursuit"}
 TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: the distillation's limits (train.distil_*): enough for any use measured (4 rounds of 500 episodes, 10 epochs), not
 #: a run of days by a typo
@@ -364,49 +367,16 @@ def group_option(group: str, name: str) -> dict:
 
 
 def build_planner(spec: Mapping, key: str = "planner"):
-    """The planner a ``planner`` config describes: ``_target_`` (a class or function, of cep or of the user's own
-    module) called with the other keys, a nested mapping with a ``_target_`` of its own built first (``Noisy``'s
-    ``base``). A ConfigError names the key at fault: the target that cannot be imported, an argument it does not
-    take, a value it refuses, or a result without ``action``."""
-    if not (isinstance(spec, Mapping) and isinstance(spec.get("_target_"), str)):
-        raise ConfigError(f"{key}._target_", spec.get("_target_") if isinstance(spec, Mapping) else spec,
-                          "a planner config names its class or function in _target_ (conf/planner/)")
-    target = _locate(spec["_target_"], f"{key}._target_")
-    kwargs = {name: build_planner(value, f"{key}.{name}") if isinstance(value, Mapping) and "_target_" in value
-              else value for name, value in spec.items() if name != "_target_"}
-    try:
-        planner = target(**kwargs)
-    except ParameterError as err:
-        raise ConfigError(f"{key}.{err.name}", err.value, err.allowed) from None
-    except TypeError as err:
-        unexpected = re.search(r"unexpected keyword argument '(\w+)'", str(err))
-        name = unexpected.group(1) if unexpected else "_target_"
-        raise ConfigError(f"{key}.{name}", kwargs.get(name, spec["_target_"]),
-                          f"{spec['_target_']} does not take it: {err}") from None
+    """The planner a ``planner`` config describes (:func:`cep.sim.plugins.build`: ``_target_``, a class or function
+    of cep or of the user's own module, called with the other keys). A ConfigError names the key at fault: the
+    target that cannot be imported, an argument it does not take, a value it refuses, or a result without
+    ``action``."""
+    with config_keys():
+        planner = plugins.build(spec, key)
     if not callable(getattr(planner, "action", None)):
         raise ConfigError(f"{key}._target_", spec["_target_"], "must build a planner: an object with action(sensed) "
                           "(cep.agents.planner.base)")
     return planner
-
-
-def _locate(path: str, key: str):
-    """The object at a dotted ``path`` (``package.module.Class``): the longest importable module, then attributes."""
-    import importlib
-
-    parts = path.split(".")
-    for cut in range(len(parts) - 1, 0, -1):
-        try:
-            obj = importlib.import_module(".".join(parts[:cut]))
-        except ImportError:
-            continue
-        try:
-            for name in parts[cut:]:
-                obj = getattr(obj, name)
-        except AttributeError:
-            break
-        return obj
-    raise ConfigError(key, path, "cannot be imported: no module of that path holds it (is its folder on "
-                      "PYTHONPATH?)")
 
 
 @dataclass
@@ -543,6 +513,9 @@ class Config:
     # the planner that scaffolds SR2L or plays alone (agent=planner): conf/planner/<name>.yaml, a _target_ and its
     # arguments (cep.agents.planner; a class of your own module too, docs/planners.md); null: the potential field
     planner: Any = None
+    # the pursuers' strategy: conf/pursuit/<name>.yaml (cep.sim.pursuit; a strategy of your own module too,
+    # docs/pursuers.md); null: the paper's
+    pursuit: Any = None
     env: EnvConfig = field(default_factory=EnvConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
     pursuers: int = 30  # number of pursuers m, in [0, 1000] (cep.sim.env.MAX_PURSUERS: ~1 us each per substep)
@@ -575,6 +548,11 @@ class Config:
     def _check_planner(self) -> None:
         from omegaconf import OmegaConf
 
+        if OmegaConf.is_config(self.pursuit):
+            self.pursuit = OmegaConf.to_container(self.pursuit, resolve=True)
+        if self.pursuit == PAPER_PURSUIT:
+            self.pursuit = None  # the paper's, as every run before the group recorded it
+        pursuit_strategy(self.pursuit)
         if OmegaConf.is_config(self.planner):
             self.planner = OmegaConf.to_container(self.planner, resolve=True)
         if self.planner is None:
@@ -635,9 +613,13 @@ class Config:
         env = asdict(self.env)
         vp_max = env.pop("evader_max_speed") / self.speed_ratio
         fraction = env.pop("pursuer_min_speed_fraction")
-        return {"arena": self.arena.spec(), "n_pursuers": self.pursuers, "evader_max_speed": self.env.evader_max_speed,
-                "pursuer_max_speed": vp_max, "pursuer_min_speed": fraction * vp_max,
-                "evader_sensing_radius": self.env.pursuer_sensing_radius * self.sensing_ratio, **env}
+        kwargs = {"arena": self.arena.spec(), "n_pursuers": self.pursuers,
+                  "evader_max_speed": self.env.evader_max_speed, "pursuer_max_speed": vp_max,
+                  "pursuer_min_speed": fraction * vp_max,
+                  "evader_sensing_radius": self.env.pursuer_sensing_radius * self.sensing_ratio, **env}
+        if self.pursuit is not None and self.pursuit != PAPER_PURSUIT:
+            kwargs["pursuit"] = self.pursuit
+        return kwargs
 
     def ignored(self, key: str) -> str | None:
         """Why a command-line override of ``key`` would have no effect in this config (it is then refused)."""
@@ -756,7 +738,8 @@ class EvaluateRun(Config):
 
 #: env keyword -> the config key it comes from, for the start-up check's messages
 ENV_KEYS = {"n_pursuers": "pursuers", "pursuer_max_speed": "speed_ratio",
-            "pursuer_min_speed": "env.pursuer_min_speed_fraction", "evader_sensing_radius": "sensing_ratio"}
+            "pursuer_min_speed": "env.pursuer_min_speed_fraction", "evader_sensing_radius": "sensing_ratio",
+            "pursuit": "pursuit"}
 
 
 def check_environment(cfg: Config) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from typing import Any, Sequence
 
@@ -14,6 +15,7 @@ from cep.sim import checks
 from cep.sim.arena import Arena
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
+from cep.sim.pursuit import PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
 from cep.sim.reward import channel_observation, observation, outcome, regret, reward_value
 from cep.sim.sensors import cast_rays, candidate_rays
 from cep.sim.types import RewardParams, Sensed
@@ -112,7 +114,9 @@ class ConfinementEscapeEnv(gym.Env):
     (N_s), ``lidar_weight=1`` (W_l), ``boundary_weight=1`` (W_b), ``k_s=1``,
     ``max_boundary_distance=None`` (R_b; from the polygon), ``start_center=(0, 0)``,
     ``start_size=20``, ``ray_frame="world"``, ``observation="channels"``, ``reward_sign=-1``, ``escape_bonus=0``,
-    ``capture_penalty=0``, ``render_mode=None`` (or ``"rgb_array"``).
+    ``capture_penalty=0``, ``pursuit="paper"`` (the pursuers' strategy: a name of
+    :data:`cep.sim.pursuit.STRATEGIES` or a strategy object, :mod:`cep.sim.pursuit`; each env keeps its own copy),
+    ``render_mode=None`` (or ``"rgb_array"``).
 
     ## Version History
 
@@ -131,7 +135,7 @@ class ConfinementEscapeEnv(gym.Env):
                  max_boundary_distance: float | None = None, start_center: Sequence[float] = (0.0, 0.0),
                  start_size: float = 20.0, ray_frame: str = "world", observation: str = "channels",
                  reward_sign: float = -1.0, escape_bonus: float = 0.0, capture_penalty: float = 0.0,
-                 render_mode: str | None = None):
+                 pursuit: Any = None, render_mode: str | None = None):
         checks.integer("n_pursuers", n_pursuers, low=0, high=MAX_PURSUERS)
         checks.integer("n_rays", n_rays, low=1, high=MAX_RAYS)
         checks.integer("t_max", t_max, low=1)
@@ -161,6 +165,9 @@ class ConfinementEscapeEnv(gym.Env):
                        pursuer_max_speed, f"must be <= {self.max_patrol_speed:g} m/s with dt={dt:g} s and "
                        f"pursuer_radius={pursuer_radius:g} m (at most {MAX_SUBSTEPS} physics substeps a step)")
 
+        self.pursuit = copy.deepcopy(pursuit_strategy(pursuit))
+        # the paper's rule is one compiled call with the evader's kinematics (the paper's episodes bit for bit)
+        self._paper_pursuit = type(self.pursuit) is PaperPursuit
         self.arena = Arena.build(arena, start_center, start_size)
         self.max_boundary_distance = float(max_boundary_distance or self.arena.max_boundary_distance)
         self.n_pursuers = int(n_pursuers)
@@ -228,6 +235,8 @@ class ConfinementEscapeEnv(gym.Env):
             self._size_pursuer_arrays(m)
         self._chasing[:] = False
         self._n_chasing = 0
+        self._evader_velocity = np.zeros(2)
+        self.pursuit.start(self.arena, m)
         self.t = 0
         self._done = False
         self.evader_path = [self._evader_pos]
@@ -242,9 +251,14 @@ class ConfinementEscapeEnv(gym.Env):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         if not (math.isfinite(a[0]) and math.isfinite(a[1])):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
-                                            self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
-                                            self._evader_pos, self._commanded, self._chasing)
+        if self._paper_pursuit:
+            vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
+                                                self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
+                                                self._evader_pos, self._commanded, self._chasing)
+        else:
+            vx, vy = evader_velocity(a, self.evader_max_speed)
+            self._command_pursuers()
+        self._evader_velocity = np.array((vx, vy))
         if vx != 0 or vy != 0:
             self.evader_heading = math.atan2(vy, vx)
         # what was sensed when the action was chosen: Eq. (reward)'s pursuers
@@ -264,6 +278,16 @@ class ConfinementEscapeEnv(gym.Env):
         timed_out = (not terminated) and self.t >= self.t_max
         self._done = terminated or timed_out
         return obs, float(reward), terminated, timed_out, self._info(escaped, captured, timed_out)
+
+    def _command_pursuers(self) -> None:
+        """The strategy's commands for this step, each within the pursuers' speed limit Vp_max."""
+        situation = PursuitSituation(self.t, self._pursuer_pos, self._pursuer_vel, self.patrol_speeds,
+                                     self.sensing_radii, self.pursuer_speed_range[1], self._evader_pos,
+                                     self._evader_velocity, self.dt)
+        commanded, chasing = finite_commands(*self.pursuit.commands(situation), len(self._pursuer_pos))
+        self._commanded[:] = clip_speeds(commanded, self.pursuer_speed_range[1])
+        self._chasing[:] = chasing
+        self._n_chasing = int(chasing.sum())
 
     def _size_pursuer_arrays(self, m: int) -> None:
         """The step's per-pursuer working arrays, reused by every episode with ``m`` pursuers."""

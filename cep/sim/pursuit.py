@@ -1,0 +1,259 @@
+"""Pursuit strategies: how the pursuers command their velocities, as a plug-in of the env (``pursuit=``).
+
+A strategy sees the pursuers' :class:`PursuitSituation` each step and returns every pursuer's commanded velocity and
+whether it chases. What a pursuer may use: its own state (position, velocity, patrol speed, sensing radius), the
+evader's position and last velocity only while the evader is within its own sensing radius R_p, and, for a strategy
+that says so, what its team-mates within a communication radius sense. The arena is known to all. The env clips
+every command to the pursuer's speed limit Vp_max and leaves the walls to the physics (a command into a wall is
+deflected). ``start(arena, n)`` is called at each reset (a place for what a strategy derives from the arena).
+
+Shipped: :class:`PaperPursuit` (the paper's rule, the default), :class:`Intercept`, :class:`Guard` and
+:class:`Converge` (cooperative). :class:`Commanded` lets given pursuers take external commands (the PettingZoo env's
+learners) while the others follow a strategy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+
+from cep.sim import checks, plugins
+from cep.sim.pursuers import pursuer_velocities
+
+
+class PursuitSituation(NamedTuple):
+    """What the pursuers know at one step: their own states, the evader as sensed (use it only for those that sense
+    it, :meth:`sees`), and their limits."""
+
+    t: int
+    positions: np.ndarray  # (m, 2)
+    velocities: np.ndarray  # (m, 2), after the walls' deflection
+    patrol_speeds: np.ndarray  # (m,) each pursuer's own patrol speed V_p^i
+    sensing_radii: np.ndarray  # (m,) each pursuer's R_p
+    chase_speed: float  # Vp_max, every pursuer's speed limit
+    evader_position: np.ndarray  # (2,)
+    evader_velocity: np.ndarray  # (2,) the evader's velocity during the last step (zero at the start)
+    dt: float
+
+    def distances(self) -> np.ndarray:
+        return np.hypot(*(self.evader_position - self.positions).T)
+
+    def sees(self) -> np.ndarray:
+        """(m,) bool: which pursuers sense the evader (within their own R_p)."""
+        return self.distances() <= self.sensing_radii
+
+
+@runtime_checkable
+class PursuitStrategy(Protocol):
+    """``commands(situation) -> (velocities (m, 2), chasing (m,) bool)``; ``start(arena, n)`` at each reset;
+    ``name`` labels it in results."""
+
+    name: str
+
+    def start(self, arena, n_pursuers: int) -> None:
+        ...
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        ...
+
+
+def patrol(situation: PursuitSituation) -> np.ndarray:
+    """Every pursuer on the heading the walls left it with, at its own patrol speed (the paper's patrol)."""
+    v = situation.velocities
+    speed = np.hypot(v[:, 0], v[:, 1])
+    scale = np.divide(situation.patrol_speeds, speed, out=np.zeros_like(speed), where=speed > 0)
+    return v * scale[:, None]
+
+
+def towards(positions: np.ndarray, targets: np.ndarray, speed: float) -> np.ndarray:
+    """Velocities at ``speed`` from each position straight to its target (zero where they coincide)."""
+    offset = targets - positions
+    dist = np.hypot(offset[:, 0], offset[:, 1])
+    scale = np.divide(speed, dist, out=np.zeros_like(dist), where=dist > 0)
+    return offset * scale[:, None]
+
+
+@dataclass
+class PaperPursuit:
+    """The paper's rule (Eqs. 1-2, SPEC 1): patrol at the own speed, deflected by the walls; chase the evader at
+    Vp_max straight at its position while it is within R_p; resume patrol at the own speed when it is lost.
+
+    The env plays it in one compiled call with the evader's own kinematics (:func:`cep.sim.pursuers
+    .pursuer_velocities`): the paper's episodes, bit for bit."""
+
+    name: str = "paper"
+
+    def start(self, arena, n_pursuers: int) -> None:
+        pass
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        return pursuer_velocities(situation.positions, situation.velocities, situation.patrol_speeds,
+                                  situation.sensing_radii, situation.chase_speed, situation.evader_position)
+
+
+def interception_points(positions: np.ndarray, speed: float, evader: np.ndarray, evader_velocity: np.ndarray):
+    """Where a pursuer at ``speed`` meets the evader holding its velocity, soonest: the smallest tau >= 0 with
+    |evader + v tau - p| = speed tau; the evader's position itself where no such tau exists (it outruns them)."""
+    rel = evader - positions  # (m, 2)
+    a = float(evader_velocity @ evader_velocity) - speed * speed
+    b = 2.0 * rel @ evader_velocity
+    c = np.einsum("ij,ij->i", rel, rel)
+    tau = np.full(len(positions), np.nan)
+    if abs(a) < 1e-12:  # as fast as the evader: one root
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tau = np.where(b < 0, -c / b, np.nan)
+    else:
+        disc = b * b - 4 * a * c
+        ok = disc >= 0
+        root = np.sqrt(np.where(ok, disc, 0.0))
+        roots = np.stack([(-b - root) / (2 * a), (-b + root) / (2 * a)])
+        roots = np.where(ok & (roots >= 0), roots, np.inf)
+        best = roots.min(axis=0)
+        tau = np.where(np.isfinite(best), best, np.nan)
+    points = evader + np.nan_to_num(tau)[:, None] * evader_velocity
+    return np.where(np.isnan(tau)[:, None], evader, points)
+
+
+@dataclass
+class Intercept:
+    """Chase the evader's predicted interception point instead of its position: where a pursuer at Vp_max meets
+    the evader if the evader holds its last velocity (a constant-velocity lead); the evader's position where it
+    cannot be caught that way. Patrol as the paper's otherwise."""
+
+    name: str = "intercept"
+
+    def start(self, arena, n_pursuers: int) -> None:
+        pass
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        sees = situation.sees()
+        commanded = patrol(situation)
+        if sees.any():
+            points = interception_points(situation.positions[sees], situation.chase_speed,
+                                         situation.evader_position, situation.evader_velocity)
+            commanded[sees] = towards(situation.positions[sees], points, situation.chase_speed)
+        return commanded, sees
+
+
+@dataclass
+class Guard:
+    """Hold stations spaced along the boundary (the exits) instead of patrolling: pursuer i goes at its patrol
+    speed to the i-th of m points at equal arc length along the boundary, ``inset`` metres inside it, and waits
+    there; it chases at Vp_max while it senses the evader, then returns."""
+
+    inset: float = 5.0
+    name: str = "guard"
+    stations: np.ndarray = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        checks.positive("inset", self.inset)
+
+    def start(self, arena, n_pursuers: int) -> None:
+        if self.stations is not None and len(self.stations) == n_pursuers:
+            return
+        ring = arena.polygon.buffer(-self.inset).exterior
+        checks.require(not ring.is_empty, "inset", self.inset, "leaves no room inside the arena for the stations")
+        self.stations = np.array([ring.interpolate(k / max(n_pursuers, 1), normalized=True).coords[0]
+                                  for k in range(n_pursuers)]).reshape(-1, 2)
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        sees = situation.sees()
+        offset = self.stations - situation.positions
+        dist = np.hypot(offset[:, 0], offset[:, 1])
+        speed = np.minimum(situation.patrol_speeds, dist / situation.dt)  # arrive, then hold
+        commanded = towards(situation.positions, self.stations, 1.0) * speed[:, None]
+        commanded[sees] = towards(situation.positions[sees], np.broadcast_to(situation.evader_position,
+                                                                             (int(sees.sum()), 2)),
+                                  situation.chase_speed)
+        return commanded, sees
+
+
+@dataclass
+class Converge:
+    """Cooperative: a pursuer that senses the evader tells its team-mates within ``radius`` metres; every pursuer
+    that senses it or hears of it heads at Vp_max for where it was seen (the nearest sighting heard); the others
+    patrol as the paper's."""
+
+    radius: float = 30.0
+    name: str = "converge"
+
+    def __post_init__(self):
+        checks.positive("radius", self.radius)
+
+    def start(self, arena, n_pursuers: int) -> None:
+        pass
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        sees = situation.sees()
+        commanded = patrol(situation)
+        if not sees.any():
+            return commanded, sees
+        spotters = situation.positions[sees]
+        apart = np.hypot(*(situation.positions[:, None, :] - spotters[None, :, :]).transpose(2, 0, 1))
+        hears = (apart <= self.radius).any(axis=1) | sees
+        commanded[hears] = towards(situation.positions[hears],
+                                   np.broadcast_to(situation.evader_position, (int(hears.sum()), 2)),
+                                   situation.chase_speed)
+        return commanded, hears
+
+
+@dataclass
+class Commanded:
+    """The pursuers of ``controlled`` take the velocities set in ``external`` (each (2,), m/s) before the step; the
+    others follow ``base``. What the PettingZoo env's learning pursuers act through."""
+
+    base: Any = field(default_factory=PaperPursuit)
+    controlled: tuple = ()
+    name: str = "commanded"
+    external: np.ndarray = field(default=None, repr=False, compare=False)
+
+    def start(self, arena, n_pursuers: int) -> None:
+        self.base.start(arena, n_pursuers)
+        self.external = np.zeros((n_pursuers, 2))
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        commanded, chasing = self.base.commands(situation)
+        commanded, chasing = np.array(commanded, dtype=np.float64), np.array(chasing, dtype=bool)
+        for i in self.controlled:
+            commanded[i] = self.external[i]
+            chasing[i] = bool(situation.sees()[i])
+        return commanded, chasing
+
+
+#: the strategies by name, for ``gymnasium.make(..., pursuit="intercept")``
+STRATEGIES = {"paper": PaperPursuit, "intercept": Intercept, "guard": Guard, "converge": Converge}
+
+
+def pursuit_strategy(spec: Any) -> Any:
+    """A strategy from a name of :data:`STRATEGIES`, a mapping with a ``_target_`` (:func:`cep.sim.plugins.build`,
+    the config group conf/pursuit/), or the strategy object itself (ParameterError otherwise)."""
+    if spec is None:
+        return PaperPursuit()
+    if isinstance(spec, str):
+        checks.choice("pursuit", spec, tuple(STRATEGIES))
+        return STRATEGIES[spec]()
+    strategy = plugins.build(spec, "pursuit") if isinstance(spec, Mapping) else spec
+    checks.require(callable(getattr(strategy, "commands", None)) and callable(getattr(strategy, "start", None)),
+                   "pursuit", spec, f"must be one of {', '.join(STRATEGIES)} or a strategy with start() and "
+                   "commands()")
+    return strategy
+
+
+def clip_speeds(commanded: np.ndarray, limit: float) -> np.ndarray:
+    """Each command's norm clipped to ``limit`` (its direction kept): the pursuers' speed limit."""
+    norm = np.hypot(commanded[:, 0], commanded[:, 1])
+    scale = np.where(norm > limit, limit / np.maximum(norm, 1e-300), 1.0)
+    return commanded * scale[:, None]
+
+
+def finite_commands(commanded: np.ndarray, chasing: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """A strategy's output checked: (n, 2) finite velocities and (n,) flags, or a ValueError that says what."""
+    commanded, chasing = np.asarray(commanded, dtype=np.float64), np.asarray(chasing, dtype=bool)
+    if commanded.shape != (n, 2) or chasing.shape != (n,):
+        raise ValueError(f"a pursuit strategy must return ({n}, 2) velocities and ({n},) flags, got "
+                         f"{commanded.shape} and {chasing.shape}")
+    if not np.all(np.isfinite(commanded)):
+        raise ValueError("a pursuit strategy commanded a NaN or infinite velocity")
+    return commanded, chasing

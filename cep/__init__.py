@@ -2,7 +2,8 @@
 
 Four floors, imports pointing down only: :mod:`cep.sim` (the game) <- :mod:`cep.agents` (who acts)
 <- :mod:`cep.runs` (training and evaluation runs) <- :mod:`cep.analysis` (tables and figures).
-Importing ``cep`` registers ``"cep/ConfinementEscape-v0"`` with gymnasium and nothing else.
+Importing ``cep`` registers ``"cep/ConfinementEscape-v0"`` with gymnasium; :func:`parallel_env` is the PettingZoo
+multi-agent game over the same simulator.
 """
 
 import gymnasium as gym
@@ -13,3 +14,10 @@ ENV_ID = "cep/ConfinementEscape-v0"
 
 if ENV_ID not in gym.registry:
     gym.register(id=ENV_ID, entry_point="cep.sim.env:make_env")
+
+
+def parallel_env(**kwargs):
+    """The multi-agent game, a PettingZoo ParallelEnv over the same simulator (:mod:`cep.sim.parallel`)."""
+    from cep.sim.parallel import parallel_env as make
+
+    return make(**kwargs)

@@ -241,10 +241,18 @@ def pursuit_strategy(spec: Any) -> Any:
     return strategy
 
 
+#: a command is clipped only beyond this relative excess over the limit: one computed at the limit (the paper's
+#: chase) rounds to a few ulps either side of it and stays exactly as computed
+CLIP_TOLERANCE = 1e-9
+
+
 def clip_speeds(commanded: np.ndarray, limit: float) -> np.ndarray:
     """Each command's norm clipped to ``limit`` (its direction kept): the pursuers' speed limit."""
     norm = np.hypot(commanded[:, 0], commanded[:, 1])
-    scale = np.where(norm > limit, limit / np.maximum(norm, 1e-300), 1.0)
+    over = norm > limit * (1.0 + CLIP_TOLERANCE)
+    if not over.any():
+        return commanded
+    scale = np.where(over, limit / np.maximum(norm, 1e-300), 1.0)
     return commanded * scale[:, None]
 
 

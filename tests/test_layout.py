@@ -29,7 +29,7 @@ def imported_floors(path: Path) -> set[str]:
 
 def test_every_module_lives_on_a_floor_or_is_a_thin_entry_point():
     top = {p.stem for p in PACKAGE.glob("*.py")}
-    assert top == {"__init__", "train", "evaluate", "rollout"}  # the python -m commands; no deprecated aliases
+    assert top == {"__init__", "train", "evaluate", "rollout", "train_pursuers"}  # the python -m commands, no aliases
     for name in top - {"__init__"}:
         assert len((PACKAGE / f"{name}.py").read_text().splitlines()) <= 12, f"cep/{name}.py is more than an entry"
 

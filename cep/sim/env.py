@@ -283,7 +283,8 @@ class ConfinementEscapeEnv(gym.Env):
         """The strategy's commands for this step, each within the pursuers' speed limit Vp_max."""
         situation = PursuitSituation(self.t, self._pursuer_pos, self._pursuer_vel, self.patrol_speeds,
                                      self.sensing_radii, self.pursuer_speed_range[1], self._evader_pos,
-                                     self._evader_velocity, self.dt)
+                                     self._evader_velocity, self.dt, self.t_max, self.pursuer_radius, self.boundary,
+                                     self.max_boundary_distance)
         commanded, chasing = finite_commands(*self.pursuit.commands(situation), len(self._pursuer_pos))
         self._commanded[:] = clip_speeds(commanded, self.pursuer_speed_range[1])
         self._chasing[:] = chasing

@@ -50,12 +50,17 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
     def __init__(self, learners: Sequence[int] | str = "all", evader: Any = "agent", pursuit: Any = None,
                  pursuer_rays: int = 16, capture_reward: float = 1.0, escape_penalty: float = 1.0,
                  closing_weight: float = 0.1, **env_kwargs):
+        self._made_with = dict(learners=learners, evader=evader, pursuit=pursuit, pursuer_rays=pursuer_rays,
+                               capture_reward=capture_reward, escape_penalty=escape_penalty,
+                               closing_weight=closing_weight, **env_kwargs)
         n = int(env_kwargs.get("n_pursuers", 30))
         self.learners = tuple(range(n)) if learners == "all" else tuple(int(i) for i in learners)
         for i in self.learners:
             checks.integer("learners", i, low=0, high=max(n - 1, 0))
-        checks.require(evader == "agent" or callable(getattr(evader, "action", None)), "evader", evader,
-                       "must be 'agent' (it acts) or a planner that drives it (an object with action(sensed))")
+        checks.require(evader == "agent" or callable(getattr(evader, "action", None)) or
+                       callable(getattr(evader, "act", None)), "evader", evader,
+                       "must be 'agent' (it acts), a planner (action(sensed)) or a policy (act(obs, envs)) that "
+                       "drives it")
         checks.integer("pursuer_rays", pursuer_rays, low=1, high=3600)
         for name, value in dict(capture_reward=capture_reward, escape_penalty=escape_penalty,
                                 closing_weight=closing_weight).items():
@@ -109,7 +114,7 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
                 norm = math.hypot(a[0], a[1])
                 external[i] = (a / norm if norm > 1.0 else a) * self._chase_speed
         before = env.pursuer_positions.copy(), env.evader_position.copy(), env.sensing_radii.copy()
-        evader_action = actions[EVADER] if self.evader_driver is None else self.evader_driver.action(env.sensed)
+        evader_action = actions[EVADER] if self.evader_driver is None else self._driven_evader_action()
         evader_obs, reward, terminated, truncated, info = env.step(evader_action)
         self._evader_obs = evader_obs
         rewards = self._pursuer_rewards(*before, info)
@@ -122,6 +127,12 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
             self.agents = []
         return (observations, {a: rewards[a] for a in agents}, {a: bool(terminated) for a in agents},
                 {a: bool(truncated) for a in agents}, {a: dict(info) for a in agents})
+
+    def _driven_evader_action(self) -> np.ndarray:
+        driver = self.evader_driver
+        if callable(getattr(driver, "act", None)):  # a policy of cep.agents.policies, on its own observation
+            return driver.act(self._evader_obs[None], [self.env])[0][0]
+        return driver.action(self.env.sensed)
 
     def _pursuer_rewards(self, positions, evader, radii, info) -> dict:
         env = self.env
@@ -144,6 +155,11 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
             out[pursuer_name(i)] = observed[row]
         return out
 
+    def __reduce__(self):
+        """A copy is a fresh game made with the same arguments (the physics' C objects do not pickle): what
+        SuperSuit's vector envs make of the env they are given."""
+        return _remade, (self._made_with,)
+
     def render(self):
         return self.env.render()
 
@@ -153,6 +169,10 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
     @property
     def unwrapped(self):
         return self
+
+
+def _remade(kwargs: dict) -> "ConfinementEscapeParallelEnv":
+    return ConfinementEscapeParallelEnv(**kwargs)
 
 
 def parallel_env(**kwargs) -> ConfinementEscapeParallelEnv:

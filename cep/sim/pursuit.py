@@ -36,6 +36,10 @@ class PursuitSituation(NamedTuple):
     evader_position: np.ndarray  # (2,)
     evader_velocity: np.ndarray  # (2,) the evader's velocity during the last step (zero at the start)
     dt: float
+    t_max: int = 300
+    pursuer_radius: float = 1.0
+    boundary: Any = None  # the arena's cep.sim.geometry.Boundary
+    max_boundary_distance: float = 1.0  # R_b, the boundary levels' scale
 
     def distances(self) -> np.ndarray:
         return np.hypot(*(self.evader_position - self.positions).T)

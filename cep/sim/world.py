@@ -159,17 +159,17 @@ class World:
         #    pymunk warm-starts a contact from its cached impulses, which would carry one episode into the next.
         self._placement[:] = self._parked
         self._place.write()
-        persistence = self.space.collision_persistence
-        self.space.collision_persistence = 0
-        self.space.step(1e-9)
-        self.space.collision_persistence = persistence
+        persistence = _cp.cpSpaceGetCollisionPersistence(self._cp_space)
+        _cp.cpSpaceSetCollisionPersistence(self._cp_space, 0)
+        _cp.cpSpaceStep(self._cp_space, 1e-9)  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do
+        _cp.cpSpaceSetCollisionPersistence(self._cp_space, persistence)
         # 2. The start positions, still at rest, and one more tiny step: it moves nothing (v = 0) but brings the
         #    spatial index up to date, so the first observation's LIDAR queries see every pursuer.
         self._placement[self._rows, 0:2] = pursuer_positions
         self._placement[self._evader_row, 0:2] = evader_position
         self._placement[:, 2:4] = 0.0
         self._place.write()
-        self.space.step(1e-9)
+        _cp.cpSpaceStep(self._cp_space, 1e-9)
         # 3. The start velocities.
         self._placement[self._rows, 2:4] = pursuer_velocities
         self._place.write()

@@ -293,7 +293,7 @@ SLIT = [(-100, -100), (100, -100), (100, 100), (0.25, 100), (0.25, 40), (-0.25, 
 
 
 def test_a_step_across_a_slit_thinner_than_the_step_escapes(make_env):
-    # SPEC 1: from (-0.75, 50) to (0.75, 50) the path crosses the 0.5 m wide outside slit x in [-0.25, 0.25]
+    # docs/spec.md §1: from (-0.75, 50) to (0.75, 50) the path crosses the 0.5 m wide outside slit x in [-0.25, 0.25]
     env = make_env(arena=SLIT, n_pursuers=0, escape_bonus=10.0)
     inner = env.unwrapped
     env.reset(seed=0, options={"evader": [-0.75, 50.0]})

@@ -58,7 +58,8 @@ def test_model_zip_is_the_best_validated_snapshot_and_its_score_replays(runs, sm
     cfg = smoke("train.episodes=4", *SELECT)
     rows = read_rows(root / "chosen" / SELECTION_FILE)
     assert [r["episode"] for r in rows] == [1, 2, 3, 4]
-    assert [r["num_timesteps"] for r in rows] == [r["num_timesteps"] for r in read_rows(root / "chosen" / "episodes.csv")]
+    chosen_rows = read_rows(root / "chosen" / "episodes.csv")
+    assert [r["num_timesteps"] for r in rows] == [r["num_timesteps"] for r in chosen_rows]
     best = max(rows, key=lambda r: (r["escape_rate"], r["mean_reward_per_step"]))
     first_best = next(r for r in rows if (r["escape_rate"], r["mean_reward_per_step"]) ==
                       (best["escape_rate"], best["mean_reward_per_step"]))

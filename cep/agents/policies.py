@@ -17,7 +17,7 @@ from cep.agents.planner import Planner
 from cep.agents.sr2l import SR2L, Scaffold, scaffold_step
 from cep.sim.env import ConfinementEscapeEnv
 
-#: how a trained SR2L run acts: ``deployed`` (actor + scaffold, SPEC 3) or ``actor`` (the actor alone)
+#: how a trained SR2L run acts: ``deployed`` (actor + scaffold, docs/spec.md §3) or ``actor`` (the actor alone)
 SR2L_MODES = ("deployed", "actor")
 
 

@@ -48,15 +48,15 @@ SAC_DEFAULTS = {"gamma": 0.001, "buffer_size": 100_000, "learning_starts": 1000}
 
 @dataclass
 class Scaffold:
-    """SR2L's scaffold (Algorithm 1) and its ablations (SPEC 3); :meth:`check` validates it."""
+    """SR2L's scaffold (Algorithm 1) and its ablations (docs/spec.md §3); :meth:`check` validates it."""
 
     # percent; the planner acts when D_f < -beta. 0 (default): whenever it predicts better; the paper gives no value
     beta: float = 0.0
     epsilon: float = 1e-6  # the eps of Eq. (diff)
     # actor: the buffer keeps the actor's own action with the (penalised) reward, which is a statement about
-    # that action; executed: Algorithm 1 read literally (SPEC 3). Default deviates: executed + penalised
+    # that action; executed: Algorithm 1 read literally (docs/spec.md). The default deviates: executed + penalised
     # labels the planner's good action with a reward below the actor's bad one, and the actor never learns
-    # (0.0% escape after 100 episodes vs 90.5% with actor; see the README).
+    # (docs/deviations.md).
     store_action: str = "actor"  # actor | executed | both (beyond the paper: also the planner's action with r_p)
     # penalised: r_r - |r_p - r_r| (Eq. scaf_reward) | actual: the env's reward of the planner's action
     planner_reward: str = "penalised"
@@ -84,8 +84,8 @@ class Scaffold:
     # actor is also pulled towards its samples that beat the planner
     imitate_on: str = "takeovers"
     # the comparator over a horizon (beyond the paper, cep.agents.lookahead): each action scored by its predicted
-    # return over this many steps (the action, then the planner's); 1: the paper's one-step reward (experiment=paper/algorithm1).
-    # 2 by default: every Table 1 cell at or above the paper on 3 of 3 seeds vs 23-24 cells with one (README)
+    # return over this many steps (the action, then the planner's), in [1, 100]; 1: the paper's one-step reward
+    # (experiment=paper/algorithm1; why 2: docs/deviations.md)
     lookahead: int = 2
     lookahead_capture_cost: float = 10.0  # what a capture predicted within the lookahead costs (a step's regret < 1)
 
@@ -197,7 +197,7 @@ class SR2L(SAC):
     """Soft Actor-Critic with the potential-field scaffold of Algorithm 1 (SR2L).
 
     Paper: "Scaffolding Reflection in Reinforcement Learning Framework for Confinement Escape
-    Problem" (the SR2L paper; SPEC.md section 3 for the readings we chose).
+    Problem" (the SR2L paper; docs/spec.md §3 for the readings we chose).
 
     Only two SAC hooks change: ``_sample_action`` (the scaffold decides what is executed and
     stored) and ``_store_transition`` (the stored reward). Buffer, losses, logging and saving

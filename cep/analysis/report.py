@@ -260,7 +260,7 @@ def headline(rows: list[dict], default_cell: Cell, labels: dict[str, str]) -> li
 
 
 def headline_table(rows: list[dict]) -> list[str]:
-    """The headline as markdown, the README's five rows (:func:`headline`)."""
+    """The headline as markdown, one row per policy (:func:`headline`); the README shows it."""
     def per_seed(values):
         return " / ".join(map(str, values)) if values[0] is not None else "-"
 

@@ -9,7 +9,7 @@ states (paired comparisons). The banks, each with room for :data:`BANK_SIZE` epi
 | ``selection`` | 2,000,000 | the model selection's validations (``train.select_seed``) |
 | ``distillation`` | 4,000,000 | the DAgger rounds after training (``train.distil_seed``) |
 | ``test`` | 7,000,000 | the final reports only (``eval.bank=test``); nothing is chosen on it |
-| training | (s + 1) * 2^24 | training episode k of a run with ``seed`` s starts from ``reset(seed=(s + 1) * 2^24 + k)`` |
+| training | (s + 1) * 2^24 | episode k of a run with ``seed`` s starts from ``reset(seed=(s + 1) * 2^24 + k)`` |
 
 A training run refuses, by the key that placed it, any bank that would meet another it must stay apart from: its
 training episodes, the validations and the distillation never meet the evaluation's bank or the test bank (an

@@ -93,7 +93,8 @@ class EpisodeLogger(BaseCallback):
                                  r_step=f"{row['reward_per_step']:.3f}", steps=f"{self.num_timesteps:,}")
         if len(rows) < self.cfg.train.episodes:  # the budget's last episode: in finish(), after the last update
             self.evaluate_and_validate()
-            self.checkpoint_due = bool(self.cfg.train.checkpoint_every) and len(rows) % self.cfg.train.checkpoint_every == 0
+            every = self.cfg.train.checkpoint_every
+            self.checkpoint_due = bool(every) and len(rows) % every == 0
 
     def evaluate_and_validate(self) -> None:
         """The actor-alone evaluation and the model selection's validation due after this many episodes."""

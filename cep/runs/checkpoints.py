@@ -20,7 +20,6 @@ import base64
 import hashlib
 import json
 import logging
-import os
 import shutil
 from pathlib import Path
 from typing import Callable, Sequence
@@ -235,7 +234,8 @@ def fingerprint(model) -> dict[str, str]:
         if hasattr(buffer, "side"):
             side = buffer.side
             prints["side_buffer"] = digest(side.pos, side.full, side.observations, side.next_observations,
-                                           side.actions, side.rewards, side.dones, repr(buffer.split_rng.bit_generator.state))
+                                           side.actions, side.rewards, side.dones,
+                                           repr(buffer.split_rng.bit_generator.state))
     if getattr(model, "scaffold", None) is not None:
         n = model._imitation_count
         prints["imitation_memory"] = digest(n, model._imitation_next, model._imitation_obs[:n],

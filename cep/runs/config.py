@@ -192,7 +192,7 @@ class ArenaConfig:
 
 @dataclass
 class EnvConfig:
-    """Environment constants besides those set by ``pursuers``, ``speed_ratio`` and ``sensing_ratio`` (SPEC 4).
+    """Environment constants besides those set by ``pursuers``, ``speed_ratio`` and ``sensing_ratio`` (docs/spec.md §4).
 
     The env checks them (the start-up check builds one); errors name these keys.
     """
@@ -214,11 +214,11 @@ class EnvConfig:
     start_center: List[float] = field(default_factory=lambda: [0.0, 0.0])  # centre of Omega
     start_size: float = 20.0  # side of Omega (m)
     ray_frame: str = "world"  # world | heading
-    # state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b) (the env's own default);
-    # channels (the default here, beyond the paper): D_l, D_b and t_f side by side (README, Deviations: a copy of the
-    # planner from the sum loses 12-16 points); motion (beyond the paper): the channels and the previous step's D_l
+    # channels (the default, beyond the paper): D_l, D_b and t_f side by side, which the sum hides from the actor
+    # (docs/deviations.md) | state: Eq. (state), the paper's per-ray sum t_f (W_l D_l + W_b D_b) / (W_l + W_b) |
+    # motion (beyond the paper): the channels and the previous step's D_l
     observation: str = "channels"
-    reward_sign: float = -1.0  # -1: the negative of the paper's regret (SPEC 2); or 1
+    reward_sign: float = -1.0  # -1: the negative of the paper's regret (docs/spec.md §2); or 1
     escape_bonus: float = 0.0  # in [0, 1e6] (SB3 stores rewards as float32)
     capture_penalty: float = 0.0  # in [0, 1e6]
 
@@ -295,7 +295,7 @@ class SACConfig:
     gradient_steps: int = 1  # per update, in [1, 1000] (SB3's -1, "as many as steps collected", is not offered)
     ent_coef: str = "auto"  # "auto", "auto_<x>" (learned, starting at x) or a number, x in (0, 1e6]
     # hidden widths in [1, 4096], at most 8 layers; [256, 256] (the paper gives none): the distilled actor needs them
-    # (README, Deviations)
+    # (docs/deviations.md)
     net_arch: List[int] = field(default_factory=lambda: [256, 256])
     n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer), in [1, t_max]; 1: one-step
 
@@ -333,7 +333,8 @@ class SACConfig:
                        f"a gradient step's batch and activations (~{(used - buffer) / 2**30:.1f} GiB) and the "
                        f"replay buffer must fit in {half}")
         checks.require(used + net_bytes(obs_size, arch) <= budget, "net_arch", arch,
-                       f"the networks (~{net_bytes(obs_size, arch) / 2**30:.1f} GiB with gradients and Adam's moments), "
+                       f"the networks (~{net_bytes(obs_size, arch) / 2**30:.1f} GiB with gradients and Adam's "
+                       "moments), "
                        f"the batch and the replay buffer must fit in {half}")
 
     def _check_ent_coef(self) -> None:
@@ -478,7 +479,7 @@ class EvalConfig:
     # episodes run in lockstep (one batched policy call per step), in [1, 1024]; null: the policy's own
     # (cep.runs.episodes.lockstep_batch). A speed setting only: every episode is the same at any batch
     batch: Optional[int] = None
-    policy: str = "deployed"  # an SR2L run as deployed (actor + scaffold, SPEC 3) | actor (the actor alone)
+    policy: str = "deployed"  # an SR2L run as deployed (actor + scaffold, docs/spec.md §3) | actor (the actor alone)
 
     @property
     def first_seed(self) -> int:
@@ -577,7 +578,8 @@ class Config:
         return keys[0]
 
     def _check_derived(self) -> None:
-        """The env keywords computed from several keys (SPEC 4's ratio mapping), each refusal named by one of them."""
+        """The env keywords computed from several keys (docs/spec.md §4's ratio mapping), each refusal named by one of
+        them."""
         env = self.env
         vp_max, dt, radius = env.evader_max_speed / self.speed_ratio, env.dt, env.pursuer_radius
         key = self._blame(_SPEED_KEYS)
@@ -609,7 +611,7 @@ class Config:
                        "must be a finite number > 0")
 
     def env_kwargs(self) -> dict:
-        """Keyword arguments of ``gymnasium.make("cep/ConfinementEscape-v0")`` (SPEC 4's ratio mapping)."""
+        """Keyword arguments of ``gymnasium.make("cep/ConfinementEscape-v0")`` (docs/spec.md §4's ratio mapping)."""
         env = asdict(self.env)
         vp_max = env.pop("evader_max_speed") / self.speed_ratio
         fraction = env.pop("pursuer_min_speed_fraction")
@@ -733,7 +735,8 @@ class EvaluateRun(Config):
             return "cep.evaluate plays the seed bank eval.bank (or eval.seed + k): set one of those"
         if key.startswith(("agent.sac.", "train.")):
             return "cep.evaluate trains nothing"
-        return super().ignored(key)  # with model=, env.* and the agent's settings are refused by cep.runs.evaluate.resolve_model
+        # with model=, env.* and the agent's settings are refused by cep.runs.evaluate.resolve_model
+        return super().ignored(key)
 
 
 @dataclass
@@ -904,14 +907,14 @@ def save_run_config(cfg: Config, path: str | Path) -> None:
 
 
 #: keys a run's config.yaml may lack because it was written before they existed, with the value such a run used
-#: (today's defaults differ: without this an older run would load with another observation or scaffold)
+#: (the defaults now differ: without this an older run would load with another observation or scaffold)
 KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate": 0.0, "agent.scaffold.lookahead": 1,
                             "eval.bank": "tuning"}
 
 
 def _as_today(raw) -> None:
-    """A run config written before the planner was a config group (agent.planner.k_p / k_b, agent=pfm), in today's
-    keys: the same potential field as ``planner``, agent=planner for the planner alone."""
+    """A run config written before the planner was a config group (agent.planner.k_p / k_b, agent=pfm), in the
+    current keys: the same potential field as ``planner``, agent=planner for the planner alone."""
     agent = raw.get("agent")
     if agent is None:
         return

@@ -1,7 +1,7 @@
 """The deployed policy copied into the actor after training (``train.distil_rounds``, beyond the paper): DAgger.
 
 SR2L deployed (the actor's action, the planner's where the comparator prefers it) escapes at least as often as PFM in
-every Table 1 cell; its actor alone does not (README, The actor alone). After SAC training the run's deployed policy
+every Table 1 cell; its actor alone does not (docs/results/actor-alone.md). After SAC training the run's deployed policy
 becomes a fixed teacher (a frozen copy of the trained model). Round 0 plays the teacher, each later round the actor
 alone (deterministic), and every visited state is labelled with the teacher's action there, so the labels cover the
 states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's deterministic action

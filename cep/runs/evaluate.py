@@ -30,7 +30,8 @@ from typing import Sequence
 import numpy as np
 
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
-from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, hydra_entry, load_run_config, \
+from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, hydra_entry, \
+    load_run_config, \
     precheck
 from cep.runs.banks import bank_name
 from cep.runs.episodes import Episode, run_episodes, seed_bank

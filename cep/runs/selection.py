@@ -1,7 +1,8 @@
 """The run's model chosen by validation (``train.select_every``): every N episodes the actor alone plays the
 selection's cells on a seed bank of its own (``train.select_seed``, disjoint from the evaluation's), and the best
 snapshot so far is kept as ``model_selected.zip`` (and in each checkpoint); at the end the final checkpoint's copy
-becomes the run's ``model.zip`` and the last snapshot ``model_last.zip`` (:mod:`cep.runs.train`). SB3's ``EvalCallback(best_model_save_path=...)`` does the same on one env.
+becomes the run's ``model.zip`` and the last snapshot ``model_last.zip`` (:mod:`cep.runs.train`). SB3's
+``EvalCallback(best_model_save_path=...)`` does the same on one env.
 
 The score is the escape rate over all the selection's episodes (each cell weighs the same), ties broken by the
 mean reward per step; a later snapshot replaces the best only when strictly better. Every snapshot sees the same

@@ -5,7 +5,7 @@
     python -m cep.train agent=planner planner=search       # evaluate a planner (no training)
     python -m cep.train agent=sr2l planner=straight        # SR2L scaffolded by another planner
     python -m cep.train debug=smoke                        # a whole run in well under a minute
-    python -m cep.train resume=outputs/2026-12-13/10-00-00_train_sr2l   # continue an interrupted run
+    python -m cep.train resume=outputs/<date>/<time>_train_sr2l       # continue an interrupted run
     python -m cep.train -m hydra/launcher=joblib seed=0,1 agent=iac,sr2l debug=smoke
 
 A run folder holds ``config.yaml``, ``model.zip``, ``checkpoints/`` (the last two complete

@@ -54,7 +54,7 @@ class Boundary:
         return bool(nearest_point(float(point[0]), float(point[1]), self.a, self.e, self.inv_ee)[3])
 
     def path_leaves(self, start: np.ndarray, end: np.ndarray) -> bool:
-        """Does any point of the segment ``start -> end`` lie outside the polygon (SPEC 1's escape)?"""
+        """Does any point of the segment ``start -> end`` lie outside the polygon (docs/spec.md §1's escape)?"""
         return bool(path_leaves(float(start[0]), float(start[1]), float(end[0]), float(end[1]), self.a, self.e,
                                 self.inv_ee))
 

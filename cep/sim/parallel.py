@@ -20,7 +20,6 @@ while it senses the evader at d_t (how much of its top speed it closed), 0 other
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 from typing import Any, Sequence
@@ -77,21 +76,26 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
         self.agents: list[str] = []
         self.render_mode = self.env.render_mode
         self._directions = ray_directions(self.pursuer_rays)
+        self._observation_spaces: dict[str, spaces.Space] = {}
+        self._action_spaces: dict[str, spaces.Space] = {}
         self._chase_speed = self.env.pursuer_speed_range[1]
 
     # -- spaces ---------------------------------------------------------------------------------------------------
-    @functools.lru_cache(maxsize=None)
     def observation_space(self, agent: str) -> spaces.Space:
-        if agent == EVADER:
-            return self.env.observation_space
-        n = self.pursuer_rays
-        low = np.concatenate([np.zeros(3 * n), [-1.0, -1.0, 0.0]]).astype(np.float32)
-        high = np.concatenate([np.ones(3 * n), [1.0, 1.0, 0.5]]).astype(np.float32)
-        return spaces.Box(low, high, dtype=np.float32)
+        """The agent's observation space: the same object at every call (PettingZoo seeds it)."""
+        if agent not in self._observation_spaces:
+            n = self.pursuer_rays
+            low = np.concatenate([np.zeros(3 * n), [-1.0, -1.0, 0.0]]).astype(np.float32)
+            high = np.concatenate([np.ones(3 * n), [1.0, 1.0, 0.5]]).astype(np.float32)
+            self._observation_spaces[agent] = self.env.observation_space if agent == EVADER else spaces.Box(
+                low, high, dtype=np.float32)
+        return self._observation_spaces[agent]
 
-    @functools.lru_cache(maxsize=None)
     def action_space(self, agent: str) -> spaces.Space:
-        return spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        """The agent's velocity command: the same object at every call (PettingZoo seeds it)."""
+        if agent not in self._action_spaces:
+            self._action_spaces[agent] = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        return self._action_spaces[agent]
 
     # -- episode --------------------------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):

@@ -3,7 +3,7 @@
 Pure numpy: it maps the pursuers' current positions and velocities to the velocities they
 command for the next step. Wall deflection itself is the physics' job (elastic segments); the
 controller keeps each patrolling pursuer on the heading the physics left it with, at its own
-speed. SPEC section 1: a pursuer that senses the evader turns towards it at ``Vp_max`` (the
+speed. docs/spec.md §1: a pursuer that senses the evader turns towards it at ``Vp_max`` (the
 paper's "Ve_max" there is a typo); when the evader leaves its range it resumes patrol at its
 own speed on its current heading.
 """

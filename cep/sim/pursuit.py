@@ -81,8 +81,8 @@ def towards(positions: np.ndarray, targets: np.ndarray, speed: float) -> np.ndar
 
 @dataclass
 class PaperPursuit:
-    """The paper's rule (Eqs. 1-2, SPEC 1): patrol at the own speed, deflected by the walls; chase the evader at
-    Vp_max straight at its position while it is within R_p; resume patrol at the own speed when it is lost.
+    """The paper's rule (Eqs. 1-2, docs/spec.md §1): patrol at the own speed, deflected by the walls; chase the evader
+    at Vp_max straight at its position while it is within R_p; resume patrol at the own speed when it is lost.
 
     The env plays it in one compiled call with the evader's own kinematics (:func:`cep.sim.pursuers
     .pursuer_velocities`): the paper's episodes, bit for bit."""

@@ -4,7 +4,7 @@ Each equation is computed here and only here. The environment's step and SR2L's 
 estimate both call :func:`regret`, :func:`outcome` and :func:`reward_value`, so the estimator
 cannot drift from the env.
 
-Conventions (SPEC section 2, and the choices the paper leaves open):
+Conventions (docs/spec.md §2, and the choices the paper leaves open):
 
 * The pursuers of Eq. (reward) are the ``m`` the evader senses (centre within ``R_e``) when it
   chooses its action, at step ``t``; ``V_p^i`` and ``theta_i`` come from the velocity it sensed.
@@ -97,7 +97,7 @@ def regret(t_next: float, t_max: float, evader: np.ndarray, evader_next: np.ndar
 @njit(cache=True)
 def outcome(closest: float, capture_radius: float, inside_next: bool, evader: np.ndarray, evader_next: np.ndarray,
             edge_starts: np.ndarray, edge_vectors: np.ndarray, inv_edge_sq: np.ndarray) -> tuple[bool, bool]:
-    """(escaped, captured) of a step (SPEC 1): caught when a pursuer came within ``capture_radius`` during it;
+    """(escaped, captured) of a step (docs/spec.md §1): caught when a pursuer came within ``capture_radius`` during it;
     escaped when any point of its path is outside; capture wins a tie."""
     captured = closest < capture_radius
     escaped = not captured and (not inside_next or path_leaves(evader[0], evader[1], evader_next[0], evader_next[1],

@@ -27,7 +27,7 @@ template: |
 
   == Examples ==
   python -m cep.evaluate agent=pfm pursuers=50 ratios=v1_r1 eval.episodes=1000
-  python -m cep.evaluate model=outputs/2026-12-13/10-00-00_train_sr2l eval.policy=actor arena=star
+  python -m cep.evaluate model=outputs/<date>/<time>_train_sr2l eval.policy=actor arena=star
   python -m cep.evaluate -m sweep=table1 agent=sr2l model=<run folder>
 
   ${hydra.help.footer}

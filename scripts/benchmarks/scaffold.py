@@ -1,6 +1,6 @@
 """Benchmark SR2L's scaffold against the env step it rides on, and IAC vs SR2L training throughput; prints JSON.
 
-    python scripts/bench_sr2l.py [--steps 20000] [--train-steps 3000]
+    python scripts/benchmarks/scaffold.py [--steps 20000] [--train-steps 3000]
 
 1. Side by side in one loop, on the same states: the env step (the DummyVecEnv + Monitor step that
    SAC's collection makes) and SR2L's scaffold (``SR2L.choose``: the planner's action and the two

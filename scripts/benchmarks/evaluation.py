@@ -1,7 +1,7 @@
 """Benchmark evaluation: microseconds per env step of the episode runner for each policy; prints JSON.
 
-    python scripts/bench_eval.py                                   # PFM in the default cell
-    python scripts/bench_eval.py --model outputs/reproduce/sr2l_seed0 --pursuers 30 50
+    python scripts/benchmarks/evaluation.py                                   # PFM in the default cell
+    python scripts/benchmarks/evaluation.py --model outputs/reproduce/sr2l_seed0 --pursuers 30 50
 
 The cost of a Table 1 sweep per step played: ``cep.runs.episodes.run_episodes`` as ``cep.evaluate`` calls it
 (64 envs in lockstep, one policy call per step, through ``gymnasium.make``) on the first ``--episodes`` seeds of

@@ -1,6 +1,6 @@
 """Screen SR2L variants (long-horizon, counterfactual, distilled) on the cells where they differ.
 
-    python scripts/screen.py --variant paper --variant cf4 agent.scaffold.counterfactuals=4 \\
+    python scripts/studies/screen.py --variant paper --variant cf4 agent.scaffold.counterfactuals=4 \\
         --variant long_horizon experiment=study/long_horizon --episodes 300 --seeds 0 --eval-episodes 300
 
 Each variant is a label and its ``cep.train`` overrides (one config value per idea). Each run trains
@@ -23,7 +23,7 @@ from pathlib import Path
 
 from cep.analysis.report import cell_of, collect_results, markdown_table, metrics_row
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SCREEN_CELLS = ["1,1,50", "1,1,20", "1.5,1.5,30", "2,2,50"]
 
 

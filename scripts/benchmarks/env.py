@@ -1,7 +1,7 @@
 """Benchmark the simulator: env steps per second, where a step's time goes, resets, the estimator; prints JSON.
 
-    python scripts/bench_env.py            # the full grid (a few minutes)
-    python scripts/bench_env.py --steps 5000 --pursuers 30 --rays 72
+    python scripts/benchmarks/env.py            # the full grid (a few minutes)
+    python scripts/benchmarks/env.py --steps 5000 --pursuers 30 --rays 72
 
 Everything is warm: the numba kernels compile on the first call of a fresh install (~2.5 s, then cached on
 disk), so each configuration first runs 1,000 untimed steps. Random actions and the potential-field planner,

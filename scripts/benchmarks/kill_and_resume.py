@@ -1,8 +1,8 @@
 """Kill a training run with SIGKILL at several points, resume it each time, and compare it with the same run left
 alone; prints JSON.
 
-    python scripts/kill_and_resume.py --out outputs/kill_test                     # the default run, 5 kills
-    python scripts/kill_and_resume.py --out outputs/kill_actor -- experiment=study/actor_alone train.episodes=40 \
+    python scripts/benchmarks/kill_and_resume.py --out outputs/kill_test                     # the default run, 5 kills
+    python scripts/benchmarks/kill_and_resume.py --out outputs/kill_actor -- experiment=study/actor_alone train.episodes=40 \
         train.distil_episodes=60
 
 The run is ``python -m cep.train <overrides>`` into ``<out>/whole`` (uninterrupted) and ``<out>/killed``. The kills
@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def train_command(run: Path, overrides: list[str], resume: bool) -> list[str]:
@@ -123,7 +123,8 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     done = run_with_kills(out / "killed", args.overrides, kills)
     report = {"overrides": args.overrides, "uninterrupted_s": round(whole_s, 1),
-              "killed_s": round(time.perf_counter() - start, 1), "kills": done, **compare(out / "whole", out / "killed")}
+              "killed_s": round(time.perf_counter() - start, 1), "kills": done,
+              **compare(out / "whole", out / "killed")}
     print(json.dumps(report, indent=2))
 
 

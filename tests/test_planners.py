@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from cep.agents.lookahead import compare_with_planner, predicted_return
-from cep.agents.planner import HeadingSearch, Noisy, Planner, PotentialField, StraightToBoundary, kernel_of
+from cep.agents.lookahead import compare_with_planner
+from cep.agents.planner import HeadingSearch, Noisy, Planner, PotentialField, StraightToBoundary, direction, kernel_of
 from cep.agents.planner.kernels import state_uniforms
 from cep.runs.config import ConfigError, build_planner, group_option
 from cep.sim.types import Sensed
@@ -82,38 +82,53 @@ def test_heading_search_without_pursuers_keeps_the_potential_fields_direction(ma
     np.testing.assert_array_equal(HeadingSearch().action(s), PotentialField().action(s))  # straight at the wall
 
 
-def test_heading_search_takes_the_best_predicted_held_heading(make_env, still_pursuer):
-    # a pursuer 6 m east, coming west at 10 m/s, between the evader and the east wall 15 m away
-    env = make_env(n_pursuers=0)
+def searched_by_hand(sensed, headings=16, steps=5, margin=3.0):
+    """docs/planners.md's rule for `search`, in plain Python: every sensed pursuer chases head-on at the fastest
+    sensed speed; of the field's direction and the headings, the safe one nearest the boundary, else the safest."""
+    field = np.asarray(direction(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point, 1.0,
+                                 10.0), float)
+    chase = max(math.hypot(*v) for v in sensed.pursuer_velocities)
+    step, dt = sensed.reward_params.evader_max_speed * sensed.reward_params.dt, sensed.reward_params.dt
+    candidates = [field] + [np.array([math.cos(2 * math.pi * k / headings), math.sin(2 * math.pi * k / headings)])
+                            for k in range(headings)]
+    best, best_key = None, None
+    for heading in candidates:
+        e, q, closest = np.array(sensed.evader_position, float), np.array(sensed.pursuer_positions, float), math.inf
+        for _ in range(steps):
+            e = e + heading * step
+            for i in range(len(q)):
+                gap = e - q[i]
+                d = math.hypot(*gap)
+                q[i] = q[i] + gap / d * min(chase * dt, d)
+                closest = min(closest, math.hypot(*(e - q[i])))
+        signed, _ = sensed.boundary.nearest(e)  # d_b, negative outside: past the wall is best
+        progress = -signed
+        key = (closest >= margin, progress if closest >= margin else closest)
+        if best_key is None or key > best_key:
+            best, best_key = heading, key
+    return best
+
+
+def test_heading_search_takes_the_safe_heading_nearest_the_wall(make_env):
+    # a pursuer 6 m east, coming west at 10 m/s, between the evader and the east wall 15 m away: the field heads
+    # east into it, the search turns aside
+    env = make_env(n_pursuers=30)
     env.reset(seed=0, options={"evader": [85.0, 0.0],
                                "pursuers": [{"position": [91.0, 0.0], "heading": math.pi, "speed": 10.0,
                                              "sensing_radius": 0.0}]})
     s = sensed_of(env)
-    search = HeadingSearch(headings=16, steps=5)
-    chosen = search.action(s)
-    model_return = {}
-    for k in range(16):
-        angle = 2 * math.pi * k / 16
-        heading = np.array([math.cos(angle), math.sin(angle)])
-        model_return[k] = predicted_return(s, heading, HeldHeading(heading), env.unwrapped.boundary,
-                                           env.unwrapped.reward_params, 5, search.capture_cost)
-    best = max(model_return, key=model_return.get)
-    angle = 2 * math.pi * best / 16
-    np.testing.assert_allclose(chosen, [math.cos(angle), math.sin(angle)], atol=1e-6)
-    assert not np.allclose(chosen, PotentialField().action(s), atol=1e-3)  # not the field's way, into the pursuer
-    assert chosen[0] < 0.5  # it turns away from the pursuer
-
-
-class HeldHeading:
-    """The rollout's follow-up of a held heading, as a planner (for computing the search's scores by hand)."""
-
-    name = "held"
-
-    def __init__(self, heading):
-        self.heading = heading
-
-    def action(self, sensed):
-        return self.heading.astype(np.float32)
+    chosen = HeadingSearch().action(s)
+    assert PotentialField().action(s)[0] > 0.9  # the field goes east, at the pursuer
+    np.testing.assert_allclose(chosen, searched_by_hand(s), atol=1e-6)
+    assert abs(chosen[1]) > 0.3  # it turns aside
+    for seed in range(8):  # and on the env's own states
+        env.reset(seed=seed)
+        for _ in range(40):
+            s = sensed_of(env)
+            if len(s.pursuer_positions):
+                np.testing.assert_allclose(HeadingSearch().action(s), searched_by_hand(s), atol=1e-6)
+            if any(env.step(HeadingSearch().action(s))[2:4]):
+                break
 
 
 @pytest.mark.parametrize("horizon", [1, 2, 4])

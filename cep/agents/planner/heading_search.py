@@ -1,4 +1,4 @@
-"""Heading search: the potential field's direction or one of N headings, chosen by the estimator's own prediction."""
+"""Heading search: the potential field's direction or one of N headings, chosen against chasing pursuers."""
 
 from __future__ import annotations
 
@@ -16,20 +16,21 @@ MAX_HEADINGS, MAX_STEPS = 360, 50
 
 @dataclass(frozen=True)
 class HeadingSearch:
-    """Of ``headings`` directions evenly spaced from +x and the potential field's own (gains ``k_p``, ``k_b``), the
-    one whose predicted return over ``steps`` steps, holding it, is the highest, at full speed. The prediction is
-    SR2L's estimator rolled forward (every sensed pursuer at its sensed velocity; one predicted capture costs
-    ``capture_cost`` more than its step's regret); the potential field's direction wins a tie.
+    """Of the potential field's direction (gains ``k_p``, ``k_b``) and ``headings`` directions evenly spaced from +x,
+    the one that brings the evader nearest the boundary after ``steps`` steps held at full speed while every sensed
+    pursuer, assumed to chase it head-on at the fastest speed sensed, stays at least ``margin`` metres away; where
+    none does, the one that keeps them farthest. With no pursuer sensed, the potential field's direction.
 
-    Where it fails: a pursuer that turns (one that starts chasing) is predicted to go straight on, so a heading that
-    passes close to it looks safer than it is; with pursuers beyond R_e it sees nothing more than PFM does.
+    Where it fails: it assumes the worst of every sensed pursuer and nothing of those beyond R_e, so a pursuer that
+    enters the range mid-way can still cut it off; against pursuers faster than it assumes (a patrolling one that
+    starts to chase at Vp_max) its margin is too thin.
     """
 
     headings: int = 16
     steps: int = 5
     k_p: float = 1.0
     k_b: float = 10.0
-    capture_cost: float = 10.0
+    margin: float = 3.0
     name: str = "search"
 
     def __post_init__(self):
@@ -37,14 +38,13 @@ class HeadingSearch:
         checks.integer("steps", self.steps, low=1, high=MAX_STEPS)
         checks.number("k_p", self.k_p, low=0.0)
         checks.number("k_b", self.k_b, low=0.0)
-        checks.number("capture_cost", self.capture_cost, low=0.0)
+        checks.number("margin", self.margin, low=0.0)
 
     @property
     def kernel(self) -> PlannerKernel:
         from cep.agents.planner.kernels import HEADING_SEARCH
 
-        return PlannerKernel(HEADING_SEARCH, np.array((self.headings, self.steps, self.k_p, self.k_b,
-                                                       self.capture_cost)))
+        return PlannerKernel(HEADING_SEARCH, np.array((self.headings, self.steps, self.k_p, self.k_b, self.margin)))
 
     def action(self, sensed: Sensed) -> np.ndarray:
         from cep.agents.planner.kernels import planner_direction, rollout_model, situation

@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from cep.agents.planner.potential_field import direction
-from cep.sim.geometry import Boundary
+from cep.sim.geometry import Boundary, nearest_point
 from cep.sim.reward import predicted_transition, step_reward
 from cep.sim.types import RewardParams, Sensed
 
@@ -87,42 +87,53 @@ def still_sensed(evader, pursuers, velocities, max_range):
 
 
 @njit(cache=True)
-def _held_return(t, evader, pursuers, velocities, boundary_distance, action, steps, capture_cost, model):
-    """The predicted return of holding ``action`` for ``steps`` steps, ending at a predicted escape, capture (which
-    costs ``capture_cost`` more) or the time-out."""
-    total = 0.0
+def _closest_pursuit(evader, heading, pursuers, chase, steps, step_length, dt):
+    """Where the evader ends after ``steps`` steps along ``heading`` at full speed, and the closest any sensed
+    pursuer comes on the way, each assumed to chase it head-on at ``chase`` m/s."""
+    ex, ey = evader[0], evader[1]
+    q = pursuers.copy()
+    closest = np.inf
     for _ in range(steps):
-        reward, escaped, captured, evader, pursuers, boundary_distance, bx, by = predicted_step(
-            t, evader, pursuers, velocities, boundary_distance, action, model)
-        total += reward
-        if captured:
-            return total - capture_cost
-        t += 1.0
-        if escaped or t >= model.t_max:
-            return total
-        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
-    return total
+        ex += heading[0] * step_length
+        ey += heading[1] * step_length
+        for i in range(q.shape[0]):
+            ox, oy = ex - q[i, 0], ey - q[i, 1]
+            d = math.hypot(ox, oy)
+            if d > 0.0:
+                move = min(chase * dt, d)
+                q[i, 0] += ox / d * move
+                q[i, 1] += oy / d * move
+            closest = min(closest, math.hypot(ex - q[i, 0], ey - q[i, 1]))
+    return ex, ey, closest
 
 
 @njit(cache=True)
 def _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
-    """Heading search: of ``params[0]`` headings evenly spaced from +x and the potential field's own direction
-    (gains ``params[2:4]``), the one whose predicted return over ``params[1]`` steps, held, is the highest (a
-    predicted capture costing ``params[4]`` more; the potential field's wins a tie)."""
-    best_x, best_y = direction(evader, pursuers, boundary_point, params[2], params[3])
-    if best_x == 0.0 and best_y == 0.0:
-        best_x = 1.0
-    steps, cost = int(params[1]), params[4]
-    best = _held_return(t, evader, pursuers, velocities, boundary_distance, np.array((best_x, best_y)), steps, cost,
-                        model)
-    headings = int(params[0])
-    for k in range(headings):
-        angle = 2.0 * math.pi * k / headings
-        ax, ay = math.cos(angle), math.sin(angle)
-        score = _held_return(t, evader, pursuers, velocities, boundary_distance, np.array((ax, ay)), steps, cost,
-                             model)
-        if score > best:
-            best, best_x, best_y = score, ax, ay
+    """Heading search (params: headings, steps, k_p, k_b, margin): of the potential field's direction and
+    ``headings`` evenly spaced ones, the one that brings the evader nearest the boundary (signed, past it best) after
+    ``steps`` steps at full speed while every sensed pursuer, chasing it head-on at the fastest sensed speed, stays
+    ``margin`` metres away; where none does, the one that keeps them farthest. The field's direction wins a tie."""
+    fx, fy = direction(evader, pursuers, boundary_point, params[2], params[3])
+    if pursuers.shape[0] == 0:
+        return fx, fy
+    headings, steps, margin = int(params[0]), int(params[1]), params[4]
+    chase = 0.0
+    for i in range(velocities.shape[0]):
+        chase = max(chase, math.hypot(velocities[i, 0], velocities[i, 1]))
+    step_length = model.evader_max_speed * model.dt
+    best_safe, best_value, best_x, best_y = False, -np.inf, fx, fy
+    for k in range(-1, headings):
+        if k < 0:  # the field's own direction first: it wins a tie
+            hx, hy = (fx, fy) if (fx != 0.0 or fy != 0.0) else (1.0, 0.0)
+        else:
+            angle = 2.0 * math.pi * k / headings
+            hx, hy = math.cos(angle), math.sin(angle)
+        ex, ey, closest = _closest_pursuit(evader, np.array((hx, hy)), pursuers, chase, steps, step_length, model.dt)
+        dist, _, _, inside = nearest_point(ex, ey, model.edge_starts, model.edge_vectors, model.inv_edge_sq)
+        safe = closest >= margin
+        value = -(dist if inside else -dist) if safe else closest  # progress where safe, else the safest
+        if (safe and not best_safe) or (safe == best_safe and value > best_value):
+            best_safe, best_value, best_x, best_y = safe, value, hx, hy
     return best_x, best_y
 
 

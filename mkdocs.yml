@@ -1,0 +1,34 @@
+site_name: cep — the confinement escape problem and SR2L
+site_description: A simulator, learners and a paper reproduction for "Scaffolding Reflection in Reinforcement Learning Framework for Confinement Escape Problem"
+repo_url: https://github.com/cep-project/cep
+docs_dir: docs
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - tables
+  - admonition
+  - toc:
+      permalink: true
+nav:
+  - Home: index.md
+  - The specification: spec.md
+  - The simulator: simulator.md
+  - Training and evaluation: training.md
+  - Planners: planners.md
+  - Pursuers: pursuers.md
+  - Configuration: configuration.md
+  - Reproducing: reproducing.md
+  - Deviations: deviations.md
+  - Results:
+      - results/index.md
+      - Table 1: results/table1.md
+      - The actor alone: results/actor-alone.md
+      - Planners as scaffolds: results/planners.md
+      - Harder pursuers: results/pursuers.md
+      - Tuning-bank studies: results/tuning.md
+      - Speed: results/speed.md
+  - Architecture: architecture.md
+  - Developing: developing.md

@@ -29,6 +29,8 @@ nav:
       - Planners as scaffolds: results/planners.md
       - Harder pursuers: results/pursuers.md
       - Tuning-bank studies: results/tuning.md
+      - Long horizon: results/long-horizon.md
+      - Ablations: results/ablations.md
       - Speed: results/speed.md
   - Architecture: architecture.md
   - Developing: developing.md

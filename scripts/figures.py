@@ -1,7 +1,7 @@
 """Regenerate the paper's figures from our runs into one folder.
 
     python scripts/figures.py --sr2l <run> --mc sr2l=<cell dir> pfm=<cell dir> [iac=<cell dir>] \
-        --out outputs/report [--seed 1000000] [--policy deployed|actor]
+        --out outputs/figures [--seed 1000000] [--policy deployed|actor]
 
 Fig. 3 (escape sequence at three time steps) and Fig. 4 (LIDAR / boundary / state against the ray
 angle, at step 25) from one SR2L episode, with its GIF; Fig. 6 from the 1000-episode evaluations of
@@ -26,7 +26,7 @@ def main(argv=None) -> None:
     parser.add_argument("--policy", choices=SR2L_MODES, default="deployed")
     parser.add_argument("--mc", nargs="+", default=[], metavar="AGENT=DIR",
                         help="the default-env evaluation folder (holding episodes.csv) of each agent")
-    parser.add_argument("--out", type=Path, default=Path("outputs/report"))
+    parser.add_argument("--out", type=Path, default=Path("outputs/figures"))
     parser.add_argument("--seed", type=int, default=1_000_000)
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

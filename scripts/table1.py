@@ -1,7 +1,7 @@
 """Write table1.md and table1.csv: our Table 1 cells beside the paper's (and PFM, IAC beyond the paper).
 
     python scripts/table1.py --sweep sr2l=outputs/table1/sr2l pfm=outputs/table1/pfm [iac=outputs/table1/iac] \
-        --out outputs/report
+        --out outputs/table1_report
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sweep", nargs="+", required=True, metavar="AGENT=DIR",
                         help="an agent name and its Table 1 sweep folder")
-    parser.add_argument("--out", default="outputs/report")
+    parser.add_argument("--out", default="outputs/table1_report")
     args = parser.parse_args(argv)
     results = {}
     for item in args.sweep:

@@ -1,24 +1,29 @@
 """Benchmark the simulator: env steps per second, where a step's time goes, resets, the estimator; prints JSON.
 
-    python scripts/benchmarks/env.py            # the full grid (a few minutes)
-    python scripts/benchmarks/env.py --steps 5000 --pursuers 30 --rays 72
+    python scripts/benchmarks/env.py --out results/speed/env.json    # the full grid (a few minutes)
+    python scripts/benchmarks/env.py --steps 5000 --pursuers 10 30 50 --rays 72
 
-Everything is warm: the numba kernels compile on the first call of a fresh install (~2.5 s, then cached on
+Everything is warm: the numba kernels compile on the first call of a fresh install (seconds, then cached on
 disk), so each configuration first runs 1,000 untimed steps. Random actions and the potential-field planner,
 for each pursuer count and LIDAR resolution, in one process, resets included, through ``gymnasium.make``
-(its wrappers included) and on the bare env. Issue 9's targets: >= 20,000 steps/s at rect200 / 30 pursuers /
-72 rays with random actions, <= 1.5x cost from 10 to 50 pursuers with random actions and with the planner,
-a reset <= 200 us. posggym's pymunk pursuit-evasion env is timed beside it where posggym is installed.
-This script reports, it does not judge; the machine is shared, so compare ratios taken in one run.
+(its wrappers included) and on the bare env. posggym's pymunk pursuit-evasion env is timed beside it where posggym
+is installed. ``targets`` sets each figure beside its target, measured in this one run (the machine's speed
+varies from day to day, so only ratios of one run compare; the load average is recorded with them):
+
+- the cost of a step from 10 to 50 pursuers <= 1.5x, with random actions and with the planner (72 rays);
+- a reset <= 2 steps' cost at 30 pursuers, with a seed and without;
+- >= 20,000 steps/s at 30 pursuers, 72 rays, random actions, through gymnasium.make (on a quiet core).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from collections import defaultdict
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -154,6 +159,7 @@ def main() -> None:
     parser.add_argument("--rays", type=int, nargs="+", default=[72, 360])
     parser.add_argument("--arena", default="rect200")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, help="also write the JSON here")
     args = parser.parse_args()
 
     compile_start = time.perf_counter()
@@ -180,17 +186,47 @@ def main() -> None:
             for policy in ("random", "planner"):
                 scaling[f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"] = round(
                     by_key[(50, n_rays, policy, "gymnasium.make")] / by_key[(10, n_rays, policy, "gymnasium.make")], 3)
+    resets = [reset_cost(m, 2000) for m in args.pursuers]
     report = {
-        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
+        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
+                    "cpus": os.cpu_count(), "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()]},
         "first_step_s (compile or load the kernels)": first_step_s,
         "env": results,
         "scaling": scaling,
         "breakdown": [breakdown(m, min(args.steps, 10000), args.seed) for m in args.pursuers],
-        "reset": [reset_cost(m, 2000) for m in args.pursuers],
+        "reset": resets,
         "estimator": estimator_cost(20000, args.seed),
         "posggym_pursuit_evasion": posggym_figure(min(args.steps, 5000), args.seed),
     }
-    print(json.dumps(report, indent=2))
+    report["targets"] = targets(by_key, scaling, resets, args.rays[0])
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
+
+
+def targets(by_key: dict, scaling: dict, resets: list[dict], n_rays: int) -> dict:
+    """Each target of the docstring: what this run measured, the target, and whether it is met."""
+    out = {}
+
+    def judge(name: str, measured: float | None, target: float, at_most: bool) -> None:
+        if measured is not None:
+            out[name] = {"measured": measured, "target": ("<= " if at_most else ">= ") + f"{target:g}",
+                         "met": bool(measured <= target if at_most else measured >= target)}
+
+    for policy in ("random", "planner"):
+        judge(f"step cost, 50 over 10 pursuers ({policy})",
+              scaling.get(f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"), 1.5, True)
+    step_us = by_key.get((30, n_rays, "random", "bare env"))
+    reset = next((r for r in resets if r["pursuers"] == 30), None)
+    if step_us and reset:
+        for label in ("with_seed", "without_seed"):
+            judge(f"reset in steps, 30 pursuers ({label.replace('_', ' ')})", round(reset[f"us_{label}"] / step_us, 2),
+                  2.0, True)
+    wrapped_us = by_key.get((30, n_rays, "random", "gymnasium.make"))
+    judge("steps/s, 30 pursuers, random actions", wrapped_us and round(1e6 / wrapped_us), 20000, False)
+    return out
 
 
 if __name__ == "__main__":

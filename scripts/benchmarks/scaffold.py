@@ -1,19 +1,28 @@
 """Benchmark SR2L's scaffold against the env step it rides on, and IAC vs SR2L training throughput; prints JSON.
 
     python scripts/benchmarks/scaffold.py [--steps 20000] [--train-steps 3000]
+    python scripts/benchmarks/scaffold.py --baseline <another checkout> --out results/speed/scaffold.json
 
 1. Side by side in one loop, on the same states: the env step (the DummyVecEnv + Monitor step that
-   SAC's collection makes) and SR2L's scaffold (``SR2L.choose``: the planner's action and the two
-   one-step reward estimates of Algorithm 1). Issue 3's target: the scaffold adds <= 15% to an env step.
+   SAC's collection makes) and SR2L's scaffold (``SR2L.choose``: the planner's action and the
+   comparator's estimates of Algorithm 1).
 2. Training env-steps per second of IAC and SR2L with the default settings (one gradient step per env
    step, [256, 256] nets, the channels, SR2L's imitation step, 1 torch thread), run one after the other.
+3. With ``--baseline``: the scaffold's cost of this checkout against another's (e.g. a worktree of an earlier
+   commit, with its own ``.venv`` if it has one), the two measured in alternating processes on the same states, the
+   median of ``--rounds`` each; the target: this checkout's scaffold within 10% of the baseline's.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -55,19 +64,56 @@ def training_throughput(agent: str, steps: int, seed: int) -> dict:
     return {"agent": agent, "env_steps": steps, "wall_s": round(elapsed, 2), "steps_per_s": round(steps / elapsed, 1)}
 
 
+def scaffold_in(checkout: Path, steps: int, seed: int) -> dict:
+    """``scaffold_vs_step`` run by ``checkout``'s own code (and its ``.venv``'s Python where it has one)."""
+    python = checkout / ".venv" / "bin" / "python"
+    out = subprocess.run([str(python if python.is_file() else sys.executable), __file__, "--scaffold-only",
+                          "--steps", str(steps), "--seed", str(seed)], cwd=checkout, capture_output=True, text=True,
+                         env={**os.environ, "PYTHONPATH": str(checkout)}, check=True)
+    return json.loads(out.stdout)
+
+
+def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict:
+    here = Path(__file__).resolve().parents[2]
+    found: dict[str, list[dict]] = {"this": [], "baseline": []}
+    for _ in range(rounds):
+        found["this"].append(scaffold_in(here, steps, seed))
+        found["baseline"].append(scaffold_in(baseline.resolve(), steps, seed))
+    median = {k: statistics.median(r["scaffold_us"] for r in v) for k, v in found.items()}
+    ratio = median["this"] / median["baseline"]
+    return {"baseline": str(baseline), "rounds": rounds, "steps_per_round": steps,
+            "scaffold_us_median": median, "this_over_baseline": round(ratio, 3), "target": "<= 1.1",
+            "met": ratio <= 1.1, "same_takeovers": found["this"][0]["takeover_rate"] ==
+            found["baseline"][0]["takeover_rate"], "rounds_measured": found}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--steps", type=int, default=20000)
     parser.add_argument("--train-steps", type=int, default=3000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--baseline", type=Path, help="another checkout whose scaffold this one's is timed against")
+    parser.add_argument("--rounds", type=int, default=5, help="alternating processes of each, with --baseline")
+    parser.add_argument("--scaffold-only", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--out", type=Path, help="also write the JSON here")
     args = parser.parse_args()
     torch.set_num_threads(1)
     scaffold_vs_step(500, args.seed)  # warm-up: numba compilation, caches
-    report = {"scaffold": scaffold_vs_step(args.steps, args.seed),
+    if args.scaffold_only:
+        print(json.dumps(scaffold_vs_step(args.steps, args.seed)))
+        return
+    report = {"machine": {"cpus": os.cpu_count(), "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()]},
+              "scaffold": scaffold_vs_step(args.steps, args.seed),
               "training": [training_throughput(a, args.train_steps, args.seed) for a in ("iac", "sr2l")]}
     iac, sr2l = (r["steps_per_s"] for r in report["training"])
     report["training_sr2l_over_iac_time"] = round(iac / sr2l, 3)
-    print(json.dumps(report, indent=2))
+    if args.baseline:
+        report["against_baseline"] = against_baseline(args.baseline, args.steps // 4, args.rounds, args.seed)
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
 
 
 if __name__ == "__main__":

@@ -17,50 +17,16 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
-import time
 from pathlib import Path
 
+from study_steps import CELLS, ROOT, Plan, cell_name, mean_escape, per_seed, plateau, rows_of, run, verdict_counts
 
-from cep.analysis.convergence import DURING_TRAINING
-from cep.analysis.report import add_paired, cell_key, collect_cells, markdown_table, table1_rows
-from cep.analysis.report import convergence_episode
-from cep.runs.checkpoints import latest_checkpoint
-from cep.runs.config import ConfigError
-from cep.runs.records import read_rows
-from cep.runs.scheduler import Step, run_steps
+from cep.analysis.report import add_paired, markdown_table
+from cep.runs.scheduler import run_steps
 
-ROOT = Path(__file__).resolve().parents[2]
 PLANNERS = ["pfm", "pfm_kb1", "straight", "search", "noisy"]
-CELLS = [(1.5, 1.5, 30), (1.0, 1.0, 10), (1.0, 1.0, 20), (1.0, 1.0, 30), (1.0, 1.0, 40), (1.0, 1.0, 50)]
 SETTINGS = {"defaults": [], "algorithm1": ["experiment=paper/algorithm1"]}
-
-
-def cep(*args: str) -> list[str]:
-    return [sys.executable, "-m", *args]
-
-
-def run(cmd: list[str]) -> float:
-    start = time.perf_counter()
-    print("+", " ".join(cmd), flush=True)
-    subprocess.run(cmd, cwd=ROOT, check=True)
-    return round(time.perf_counter() - start, 1)
-
-
-def cell_folder(cell: tuple) -> str:
-    v, r, m = cell
-    return f"V{v}_R{r}_m{m}"
-
-
-def sweeps(chosen: list[str], folder: Path, episodes: int) -> list[tuple[list[str], list[Path]]]:
-    """The two commands that play the study's cells (the five V' = R' = 1 cells; the default cell), each with the
-    evaluation files it writes."""
-    common = ["eval.bank=test", f"eval.episodes={episodes}", "hydra/launcher=basic", f"hydra.sweep.dir={folder}",
-              "hydra.sweep.subdir=V${speed_ratio}_R${sensing_ratio}_m${pursuers}"]
-    made = [folder / cell_folder(c) / "evaluation.json" for c in CELLS]
-    return [(cep("cep.evaluate", "-m", *chosen, "pursuers=10,20,30,40,50", "ratios=v1_r1", *common), made[1:]),
-            (cep("cep.evaluate", "-m", *chosen, "pursuers=30", "ratios=v15_r15", *common), made[:1])]
+POLICIES = ("deployed", "actor")
 
 
 def reused(args, planner: str, setting: str) -> bool:
@@ -80,106 +46,70 @@ def eval_folder(args, planner: str, setting: str, policy: str, seed: int) -> Pat
     return args.work / "sr2l" / f"{planner}_{setting}_{policy}" / f"seed{seed}"
 
 
-def resumed(folder: Path) -> list[str] | None:
-    """An interrupted training goes on from its newest complete checkpoint."""
-    try:
-        latest_checkpoint(folder)
-    except ConfigError:
-        return None
-    return cep("cep.train", f"resume={folder}")
-
-
-def steps(args) -> list[Step]:
-    """Every training and sweep not yet finished (a re-run skips what exists), trainings first."""
-    trainings, evaluations = [], []
-
-    def add(to: list, name: str, command: list[str], made: list[Path], after: tuple = ()) -> None:
-        if not all(path.is_file() for path in made):
-            to.append(Step(name, command, after))
-
+def plan(args) -> Plan:
+    work = Plan()
     for planner in args.planners:
-        for k, (command, made) in enumerate(sweeps(["agent=planner", f"planner={planner}"],
-                                                   args.work / "alone" / planner, args.episodes)):
-            add(evaluations, f"alone_{planner}_{k}", command, made)
+        work.evaluate(f"alone_{planner}", ["agent=planner", f"planner={planner}"], args.work / "alone" / planner,
+                      args.episodes)
         for setting, overrides in SETTINGS.items():
             if reused(args, planner, setting):
                 continue
             for seed in args.seeds:
                 folder = run_folder(args, planner, setting, seed)
-                name = f"train_{planner}_{setting}_{seed}"
-                command = cep("cep.train", "agent=sr2l", f"planner={planner}", *overrides, f"seed={seed}",
-                              *DURING_TRAINING, "eval.bank=test", "train.progress_bar=false", *args.train_override,
-                              f"hydra.run.dir={folder}")
-                add(trainings, name, resumed(folder) or command, [folder / "metrics.json"])
-                after = (name,) if any(s.name == name for s in trainings) else ()
-                for policy in ("deployed", "actor"):
-                    for k, (command, made) in enumerate(sweeps(
-                            ["agent=sr2l", f"model={folder}", f"eval.policy={policy}"],
-                            eval_folder(args, planner, setting, policy, seed), args.episodes)):
-                        add(evaluations, f"eval_{planner}_{setting}_{policy}_{seed}_{k}", command, made, after)
-    return trainings + evaluations
-
-
-def rows_of(folder: Path, label: str, seed) -> list[dict]:
-    return [r for r in table1_rows({label: collect_cells(folder)}, seed) if cell_key(r) in CELLS]
-
-
-def mean_escape(rows: list[dict]) -> float | None:
-    found = [r["escape_pct"] for r in rows if "escape_pct" in r]
-    return round(sum(found) / len(found), 2) if found else None
-
-
-def plateau(run: Path) -> int | None:
-    path = run / "episodes.csv"
-    return convergence_episode([r["reward_per_step"] for r in read_rows(path)]) if path.is_file() else None
+                after = work.train(f"train_{planner}_{setting}_{seed}", folder,
+                                   ["agent=sr2l", f"planner={planner}", *overrides, f"seed={seed}",
+                                    *args.train_override])
+                for policy in POLICIES:
+                    work.evaluate(f"eval_{planner}_{setting}_{policy}_{seed}",
+                                  ["agent=sr2l", f"model={folder}", f"eval.policy={policy}"],
+                                  eval_folder(args, planner, setting, policy, seed), args.episodes, after)
+    return work
 
 
 def report(args) -> dict:
-    summary, table = {"cells": [list(c) for c in CELLS], "planners": {}}, []
-    iac = [plateau(args.reuse / "runs" / f"iac_seed{s}") for s in args.seeds] if args.reuse else []
-    iac_rows = [r for s in args.seeds for r in rows_of(args.reuse / "table1" / "iac" / f"seed{s}", "iac", s)] \
-        if args.reuse else []
+    summary, table = {"cells": [list(c) for c in CELLS], "episodes": args.episodes, "seeds": args.seeds,
+                      "planners": {}}, []
     for planner in args.planners:
-        alone = rows_of(args.work / "alone" / planner, "alone", None)
-        entry = {"alone": mean_escape(alone), "alone_v1_50": next((r.get("escape_pct") for r in alone
-                                                                  if cell_key(r) == (1.0, 1.0, 50)), None)}
+        alone = [{**r, "agent": "alone"} for r in rows_of(args.work / "alone" / planner, "alone")]
+        entry = {"alone": mean_escape(alone), "alone_cells": {cell_name(r): r.get("escape_pct") for r in alone}}
         for setting in SETTINGS:
-            for policy in ("deployed", "actor"):
-                per_seed, verdicts = [], []
+            for policy in POLICIES:
+                escapes, verdicts, margins = [], [], []
                 for seed in args.seeds:
-                    mine = rows_of(eval_folder(args, planner, setting, policy, seed), "sr2l", seed)
-                    against = add_paired([*[{**r, "agent": "alone"} for r in alone], *mine], "alone")
-                    per_seed.append(mean_escape(mine))
-                    verdicts.append([r.get("vs_alone") for r in against if r["agent"] == "sr2l"])
-                entry[f"{setting}_{policy}"] = per_seed
-                entry[f"{setting}_{policy}_vs_alone"] = [{v: vs.count(v) for v in ("above", "tied", "below")}
-                                                         for vs in verdicts]
+                    mine = add_paired([*alone, *rows_of(eval_folder(args, planner, setting, policy, seed), "sr2l",
+                                                        seed)], "alone")[len(alone):]
+                    escapes.append(mean_escape(mine))
+                    verdicts.append(verdict_counts(mine, "alone"))
+                    margins.append(None if escapes[-1] is None or entry["alone"] is None
+                                   else round(escapes[-1] - entry["alone"], 2))
+                entry[f"{setting}_{policy}"] = {"escape": escapes, "margin": margins, "vs_alone": verdicts}
             entry[f"{setting}_plateau"] = [plateau(run_folder(args, planner, setting, s)) for s in args.seeds]
         summary["planners"][planner] = entry
-        table.append([planner, entry["alone"], _seeds(entry["defaults_deployed"]),
-                      _wins(entry["defaults_deployed_vs_alone"]), _seeds(entry["defaults_actor"]),
-                      _seeds(entry["algorithm1_deployed"]), _wins(entry["algorithm1_deployed_vs_alone"]),
-                      _seeds(entry["algorithm1_actor"]), _seeds(entry["defaults_plateau"]),
-                      _seeds(entry["algorithm1_plateau"])])
-    summary["iac"] = {"escape": mean_escape(iac_rows), "plateau": iac}
-    table.append(["IAC (no planner)", "-", "-", "-", mean_escape(iac_rows), "-", "-", "-", _seeds(iac), "-"])
+        for setting in SETTINGS:
+            deployed, actor = entry[f"{setting}_deployed"], entry[f"{setting}_actor"]
+            table.append([planner if setting == "defaults" else "", setting, entry["alone"] if setting == "defaults"
+                          else "", per_seed(deployed["escape"]), per_seed(deployed["margin"]),
+                          _wins(deployed["vs_alone"]), per_seed(actor["escape"]), _wins(actor["vs_alone"]),
+                          per_seed(entry[f"{setting}_plateau"])])
+    if args.reuse:
+        iac = [rows_of(args.reuse / "table1" / "iac" / f"seed{s}", "iac", s) for s in args.seeds]
+        summary["iac"] = {"escape": [mean_escape(rows) for rows in iac],
+                          "plateau": [plateau(args.reuse / "runs" / f"iac_seed{s}") for s in args.seeds]}
+        table.append(["IAC (no planner)", "defaults", "-", "-", "-", "-", per_seed(summary["iac"]["escape"]), "-",
+                      per_seed(summary["iac"]["plateau"])])
     lines = ["# SR2L with planners of different quality", "",
-             f"Mean escape % over the default cell and the five V' = R' = 1 cells, {args.episodes} test-bank episodes "
-             f"a cell, training seeds {', '.join(map(str, args.seeds))} (one value per seed); against the planner "
-             "alone on the same episodes: the cells strictly above / tied / strictly below (McNemar, p < 0.05), per "
-             "seed; the episode where the training reward per step reaches its plateau (Fig. 5's rule).", "",
-             *markdown_table(["planner", "alone", "SR2L deployed", "vs alone", "its actor alone",
-                              "Algorithm 1 deployed", "vs alone", "its actor alone", "plateau episode",
-                              "Algorithm 1 plateau"], table)]
+             f"Escape % averaged over the default cell and the five V' = R' = 1 cells ({args.episodes} test-bank "
+             f"episodes a cell; one value per training seed, seeds {', '.join(map(str, args.seeds))}). *Margin*: "
+             "SR2L deployed minus its planner alone. *Cells vs alone*: of the six cells, those strictly above / tied "
+             "/ strictly below the planner alone on the same episodes (McNemar's exact test, p < 0.05), per seed. "
+             "*Plateau*: the training episode at which the reward per step reaches its plateau (Fig. 5's metric). "
+             "*algorithm1*: `experiment=paper/algorithm1`, Algorithm 1 as written.", "",
+             *markdown_table(["planner", "SR2L setting", "alone", "SR2L deployed", "margin", "cells vs alone",
+                              "its actor alone", "actor cells vs alone", "plateau episode"], table)]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "planners.md").write_text("\n".join(lines) + "\n")
     (args.out / "planners.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
-
-
-def _seeds(values) -> str:
-    values = [v for v in values if v is not None]
-    return " / ".join(f"{v:g}" for v in values) if values else "-"
 
 
 def _wins(verdicts: list[dict]) -> str:
@@ -195,7 +125,7 @@ def main(argv=None) -> None:
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "studies" / "planners")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "planners")
     parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce",
-                        help="the reproduction's work folder: its SR2L (pfm) and IAC runs and IAC sweeps")
+                        help="the reproduction's work folder: its SR2L (pfm) and IAC runs and sweeps")
     parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE",
                         help="overrides for every training, e.g. train.episodes=10 for a quick try")
     parser.add_argument("--report-only", action="store_true")
@@ -203,8 +133,8 @@ def main(argv=None) -> None:
     args.work, args.out = args.work.resolve(), args.out.resolve()
     args.reuse = args.reuse.resolve() if args.reuse and args.reuse.exists() else None
     if not args.report_only:
-        run_steps(steps(args), args.jobs, run)
-    print(json.dumps(report(args)["planners"], indent=1))
+        run_steps(plan(args).steps(), args.jobs, run)
+    print((args.out / "planners.md").read_text() if report(args) else "")
 
 
 if __name__ == "__main__":

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -40,7 +41,7 @@ class HeadingSearch:
         checks.number("k_b", self.k_b, low=0.0)
         checks.number("margin", self.margin, low=0.0)
 
-    @property
+    @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
         from cep.agents.planner.kernels import HEADING_SEARCH
 

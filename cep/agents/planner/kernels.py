@@ -11,6 +11,7 @@ velocity.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -61,6 +62,7 @@ def situation(sensed: Sensed) -> Situation:
                      float(sensed.boundary_distance), np.asarray(sensed.nearest_boundary_point, dtype=np.float64))
 
 
+@lru_cache(maxsize=256)  # one per env and horizon cost: the scaffold asks on every step, the arena never changes
 def rollout_model(params: RewardParams, boundary: Boundary, capture_cost: float) -> RolloutModel:
     return RolloutModel(float(params.t_max), params.evader_max_speed, params.evader_sensing_radius, params.dt,
                         params.capture_radius, params.sign, params.escape_bonus, params.capture_penalty,

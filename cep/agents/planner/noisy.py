@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -35,7 +36,7 @@ class Noisy:
         if not self.name:
             object.__setattr__(self, "name", f"noisy_{getattr(self.base, 'name', 'planner')}")
 
-    @property
+    @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel | None:
         from cep.agents.planner.kernels import NOISY
 

@@ -7,6 +7,7 @@ boundary point. No torch, no SB3.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import math
 
@@ -39,7 +40,7 @@ class PotentialField:
         checks.number("k_p", self.k_p, low=0.0)
         checks.number("k_b", self.k_b, low=0.0)
 
-    @property
+    @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
         from cep.agents.planner.kernels import POTENTIAL_FIELD
 

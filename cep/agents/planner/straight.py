@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -24,7 +25,7 @@ class StraightToBoundary:
         norm = float(np.hypot(*offset))
         return as_action(*(offset / norm if norm > 0 else (0.0, 0.0)))
 
-    @property
+    @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
         from cep.agents.planner.kernels import STRAIGHT
 

@@ -1,7 +1,7 @@
 # @package _global_
 # Generalisation: one policy trained in rect200, evaluated in the circle and the non-convex arenas, 1000 episodes each.
 #   python -m cep.evaluate -m sweep=generalisation agent=sr2l model=<run folder>
-#   python -m cep.evaluate -m sweep=generalisation agent=pfm
+#   python -m cep.evaluate -m sweep=generalisation agent=planner
 defaults:
   - override /hydra/launcher: joblib
 

@@ -2,7 +2,7 @@
 # The paper's Table 1: pursuers 10..50 x its five (V', R') pairs = 25 cells, 1000 episodes each, in parallel
 # (joblib). One policy, trained in the default environment, evaluated in every cell:
 #   python -m cep.evaluate -m sweep=table1 agent=sr2l model=<run folder>
-#   python -m cep.evaluate -m sweep=table1 agent=pfm eval.bank=test
+#   python -m cep.evaluate -m sweep=table1 agent=planner eval.bank=test
 # Cells land in outputs/table1/<agent>/V<v>_R<r>_m<pursuers>/; a re-run skips finished cells.
 defaults:
   - override /hydra/launcher: joblib

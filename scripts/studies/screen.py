@@ -62,7 +62,7 @@ def train_and_screen(label: str, overrides: list[str], seed: int, args) -> None:
 
 def summarise(args, variants: dict[str, list[str]]) -> list[dict]:
     pfm = {cell_of(r): metrics_row(r["metrics"]) for r in collect_results(args.out / "pfm")}
-    rows = [{"variant": "PFM", "policy": "-", "overrides": "agent=pfm", "seeds": 1,
+    rows = [{"variant": "PFM", "policy": "-", "overrides": "agent=planner", "seeds": 1,
              "cells": {c: pfm[key]["escape_pct"] for c, key in cell_keys(args.cells) if key in pfm},
              "reward_per_step": {c: pfm[key]["reward_per_step"] for c, key in cell_keys(args.cells) if key in pfm}}]
     for label, overrides in variants.items():
@@ -135,7 +135,7 @@ def main(argv=None) -> None:
         (args.out / "pfm").mkdir(parents=True, exist_ok=True)
         jobs = [(label, overrides, seed) for seed in args.seeds for label, overrides in variants.items()]
         with ThreadPoolExecutor(args.jobs) as pool:
-            futures = [pool.submit(evaluate_cells, None, ["agent=pfm"], args.cells, args.eval_episodes,
+            futures = [pool.submit(evaluate_cells, None, ["agent=planner"], args.cells, args.eval_episodes,
                                    args.out / "pfm")]
             futures += [pool.submit(train_and_screen, *job, args) for job in jobs]
             for future in futures:

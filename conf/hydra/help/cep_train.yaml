@@ -2,7 +2,7 @@
 app_name: cep.train
 header: |
   python -m cep.train [group=option ...] [key=value ...]
-  Train IAC (SB3 SAC) or SR2L on the confinement escape game, or evaluate the PFM planner alone, in one
+  Train IAC (SB3 SAC) or SR2L on the confinement escape game, or evaluate a motion planner alone, in one
   run folder (outputs/<date>/<time>_train_<agent>/). Every value is honoured exactly or refused at
   start-up with one line "key=value: allowed range" and exit status 2.
 footer: |
@@ -14,7 +14,8 @@ template: |
   $APP_CONFIG_GROUPS
 
   == Main keys (key=value) ==
-  agent=iac|sr2l|pfm                 who learns: SAC alone, SAC with the scaffold, or the planner (no training)
+  agent=iac|sr2l|planner             who learns: SAC alone, SAC with the scaffold, or the planner alone (no training)
+  planner=pfm|pfm_kb1|straight|...   SR2L's scaffold and agent=planner's policy (conf/planner/)
   arena=rect200|circle|...           the confinement; arena.<param>=... for its size, centre, vertices, path
   pursuers=30                        number of pursuers, in [0, 1000]
   speed_ratio=1.5 sensing_ratio=1.5  V' = Ve_max / Vp_max and R' = R_e / R_p, each > 0 (ratios=v1_r1 sets both)

@@ -1,5 +1,5 @@
 # The SLURM launcher's twin on this machine (submitit's local executor): the same job handling,
-# tested here. python -m cep.evaluate -m sweep=table1 agent=pfm hydra/launcher=local_cluster
+# tested here. python -m cep.evaluate -m sweep=table1 agent=planner hydra/launcher=local_cluster
 defaults:
   - submitit_local
 

@@ -97,6 +97,7 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=1000, help="episodes a cell")
     parser.add_argument("--pursuers", type=int, nargs="+", default=[10, 20, 30, 40, 50])
     parser.add_argument("--ratios", nargs="+", default=["v1_r1", "v1_r2", "v15_r15", "v2_r1", "v2_r2"])
+    parser.add_argument("--out", type=Path, help="also write the JSON here")
     args = parser.parse_args()
     torch.set_num_threads(1)
     work = Path(tempfile.mkdtemp(prefix="bench_eval_"))
@@ -131,13 +132,18 @@ def main() -> None:
     kind = "planner" if args.model is None else args.policy
     ratio = sweep_s / bare_s
     target = TARGETS.get(kind)
-    print(json.dumps({"machine": {"node": platform.node(), "python": platform.python_version(), "cpus": os.cpu_count()},
+    text = json.dumps({"machine": {"node": platform.node(), "python": platform.python_version(), "cpus": os.cpu_count(),
+                                   "load_average_1min": round(os.getloadavg()[0], 2)},
                       "policy": kind if args.model is None else f"{args.model} ({args.policy})",
                       "cells": len(cells), "episodes_per_cell": args.episodes, "steps": steps,
                       "sweep_s": round(sweep_s, 1), "bare_env_s": round(bare_s, 1),
                       "bare_env_steps_per_s": round(steps / bare_s), "sweep_over_bare": round(ratio, 3),
                       "target": target, "met": None if target is None else ratio <= target,
-                      "per_cell": cells}, indent=2))
+                      "per_cell": cells}, indent=2)
+    print(text)
+    if args.out:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        args.out.write_text(text + "\n")
 
 
 if __name__ == "__main__":

@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import statistics
@@ -31,9 +32,16 @@ from cep.runs.config import TrainRun
 from cep.runs.train import build_model, make_vec_env
 
 
+def training_envs(cfg: TrainRun):
+    """``make_vec_env`` of this checkout, or of an earlier one (``--baseline``) whose version took the seed too."""
+    if "seed" in inspect.signature(make_vec_env).parameters:
+        return make_vec_env(cfg, cfg.env_kwargs(), cfg.seed)
+    return make_vec_env(cfg, cfg.env_kwargs())
+
+
 def scaffold_vs_step(steps: int, seed: int) -> dict:
     cfg = TrainRun(seed=seed)
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
+    model = build_model(cfg, training_envs(cfg))
     rng = np.random.default_rng(seed)
     model.env.reset()
     t_step = t_scaffold = 0.0
@@ -57,7 +65,7 @@ def training_throughput(agent: str, steps: int, seed: int) -> dict:
     cfg = TrainRun(seed=seed)
     cfg.agent.name = agent
     cfg.agent.sac.learning_starts, cfg.agent.sac.buffer_size = 200, steps + 10
-    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
+    model = build_model(cfg, training_envs(cfg))
     start = time.perf_counter()
     model.learn(total_timesteps=steps)
     elapsed = time.perf_counter() - start

@@ -52,7 +52,7 @@ def plan(args) -> Plan:
         work.evaluate(f"alone_{planner}", ["agent=planner", f"planner={planner}"], args.work / "alone" / planner,
                       args.episodes)
         for setting, overrides in SETTINGS.items():
-            if reused(args, planner, setting):
+            if setting not in args.settings or reused(args, planner, setting):
                 continue
             for seed in args.seeds:
                 folder = run_folder(args, planner, setting, seed)
@@ -113,13 +113,16 @@ def report(args) -> dict:
 
 
 def _wins(verdicts: list[dict]) -> str:
-    return " / ".join(f"{v['above']}-{v['tied']}-{v['below']}" for v in verdicts)
+    """above-tied-below per seed; "-" for a seed not evaluated (no cell paired)."""
+    return " / ".join(f"{v['above']}-{v['tied']}-{v['below']}" if sum(v.values()) else "-" for v in verdicts)
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--planners", nargs="+", default=PLANNERS)
+    parser.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS),
+                        help="the SR2L settings trained (the report shows every setting, '-' where not run)")
     parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "studies" / "planners")

@@ -48,9 +48,10 @@ def count(run: Path, marker: str) -> int:
 MARKERS = {"checkpoint": "] - checkpoint:", "distil": "distillation: round", "evaluation": "final evaluation:"}
 
 
-def run_with_kills(run: Path, overrides: list[str], kills: list[tuple[str, int, float]]) -> list[dict]:
-    """Run until ``metrics.json`` exists, killing at each (marker, how many of its lines, then seconds) in turn."""
-    done, attempts = [], 0
+def run_with_kills(run: Path, overrides: list[str], kills: list[tuple[str, int, float]]) -> tuple[list[dict], list]:
+    """Run until ``metrics.json`` exists, killing at each (marker, how many of its lines, then seconds) in turn; the
+    kills made, and those whose marker the run never reached (or that it outran)."""
+    done, outran, attempts = [], [], 0
     pending = list(kills)
     while not (run / "metrics.json").is_file():
         resume = (run / "config.yaml").is_file()
@@ -68,6 +69,8 @@ def run_with_kills(run: Path, overrides: list[str], kills: list[tuple[str, int, 
                         process.wait()
                         killed = {"after": f"{marker} #{lines}" if marker != "start" else "start", "delay_s": delay,
                                   "attempt": attempts}
+                    else:
+                        outran.append(pending[0])
                     pending.pop(0)
                     break
             time.sleep(0.2)
@@ -76,7 +79,7 @@ def run_with_kills(run: Path, overrides: list[str], kills: list[tuple[str, int, 
             done.append(killed)
         elif process.returncode not in (0, None):
             raise RuntimeError(f"attempt {attempts} failed with exit status {process.returncode}")
-    return done
+    return done, outran + pending
 
 
 def compare(whole: Path, killed: Path) -> dict:
@@ -121,9 +124,10 @@ def main(argv=None) -> None:
     kills += [("distil", k, round(rng.uniform(0.0, args.max_delay), 1)) for k in range(1, args.distil_rounds + 1)]
     kills += [("evaluation", 1, round(rng.uniform(0.0, 1.0), 1))]
     start = time.perf_counter()
-    done = run_with_kills(out / "killed", args.overrides, kills)
+    done, missed = run_with_kills(out / "killed", args.overrides, kills)
     report = {"overrides": args.overrides, "uninterrupted_s": round(whole_s, 1),
               "killed_s": round(time.perf_counter() - start, 1), "kills": done,
+              "kills_not_made": [{"after": f"{marker} #{lines}", "delay_s": delay} for marker, lines, delay in missed],
               **compare(out / "whole", out / "killed")}
     print(json.dumps(report, indent=2))
 

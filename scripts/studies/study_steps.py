@@ -7,6 +7,7 @@ policy on the same episodes, so any two of its rows pair episode by episode.
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -66,12 +67,21 @@ class Plan:
                   "hydra.sweep.subdir=V${speed_ratio}_R${sensing_ratio}_m${pursuers}"]
         for k, cells in enumerate((["pursuers=10,20,30,40,50", "ratios=v1_r1"], ["pursuers=30", "ratios=v15_r15"])):
             made = [folder / cell_folder(c) / "evaluation.json" for c in (CELLS[1:] if k == 0 else CELLS[:1])]
-            if not all(path.is_file() for path in made):
+            if not all(evaluated(path, episodes) for path in made):
                 self.evaluations.append(Step(f"{name}_{k}", cep("cep.evaluate", "-m", *chosen, *cells, *common),
                                              after))
 
     def steps(self) -> list[Step]:
         return self.trainings + self.evaluations
+
+
+def evaluated(path: Path, episodes: int) -> bool:
+    """Whether ``path`` is a finished test-bank evaluation of ``episodes`` episodes (another count is played again)."""
+    try:
+        bank = json.loads(path.read_text())["seed_bank"]
+    except (FileNotFoundError, json.JSONDecodeError, KeyError):
+        return False
+    return bank.get("name") == "test" and bank.get("episodes") == episodes
 
 
 def resumed(folder: Path) -> list[str] | None:
@@ -94,8 +104,9 @@ def cell_name(row: dict) -> str:
 
 
 def mean_escape(rows: list[dict]) -> float | None:
+    """The mean escape % over the study's cells; None until every cell is evaluated (a part would mislead)."""
     found = [r["escape_pct"] for r in rows if "escape_pct" in r]
-    return round(sum(found) / len(found), 2) if found else None
+    return round(sum(found) / len(found), 2) if len(found) == len(CELLS) else None
 
 
 def plateau(run: Path) -> int | None:
@@ -111,5 +122,8 @@ def verdict_counts(rows: list[dict], baseline: str) -> dict[str, int]:
 
 
 def per_seed(values) -> str:
-    values = [v for v in values if v is not None]
-    return " / ".join(f"{v:g}" for v in values) if values else "-"
+    """One value per seed in order, "-" for a seed without one; "-" alone when no seed has one."""
+    values = list(values)
+    if all(v is None for v in values):
+        return "-"
+    return " / ".join("-" if v is None else f"{v:g}" for v in values)

@@ -1,0 +1,55 @@
+"""The studies' shared steps (scripts/studies/study_steps.py): what a re-run skips, and how partial results read."""
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts" / "studies"))
+
+from study_steps import CELLS, Plan, cell_folder, mean_escape, per_seed, verdict_counts  # noqa: E402
+
+
+def write_evaluation(folder: Path, cell: tuple, episodes: int, bank: str = "test") -> None:
+    path = folder / cell_folder(cell) / "evaluation.json"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"seed_bank": {"name": bank, "first_seed": 7_000_000, "episodes": episodes}}))
+
+
+def test_an_evaluation_is_planned_until_every_cell_holds_the_episodes_asked_on_the_test_bank(tmp_path):
+    for cell in CELLS:
+        write_evaluation(tmp_path, cell, 300)
+    plan = Plan()
+    plan.evaluate("pfm", ["agent=planner"], tmp_path, 300)
+    assert plan.steps() == []
+    plan.evaluate("pfm", ["agent=planner"], tmp_path, 1000)  # another count: both multiruns again
+    assert [step.name for step in plan.steps()] == ["pfm_0", "pfm_1"]
+    write_evaluation(tmp_path, CELLS[0], 300, bank="tuning")
+    plan = Plan()
+    plan.evaluate("pfm", ["agent=planner"], tmp_path, 300)  # the default cell on the wrong bank: only its multirun
+    assert [step.name for step in plan.steps()] == ["pfm_1"]
+    assert "pursuers=30" in plan.steps()[0].command
+
+
+def test_a_finished_training_is_skipped_and_a_new_one_is_what_its_evaluations_wait_for(tmp_path):
+    plan = Plan()
+    (tmp_path / "done").mkdir()
+    (tmp_path / "done" / "metrics.json").write_text("{}")
+    assert plan.train("done", tmp_path / "done", ["agent=sr2l"]) == ()
+    assert plan.train("new", tmp_path / "new", ["agent=sr2l", "seed=1"]) == ("new",)
+    [step] = plan.steps()
+    assert step.name == "new" and "seed=1" in step.command and "eval.bank=test" in step.command
+
+
+def test_a_mean_needs_every_cell_and_a_seed_without_a_value_keeps_its_place():
+    rows = [{"escape_pct": 90.0 + k} for k in range(len(CELLS))]
+    assert mean_escape(rows) == pytest.approx(92.5)
+    assert mean_escape(rows[:-1]) is None
+    assert per_seed([93.4, None, 92.6]) == "93.4 / - / 92.6"
+    assert per_seed([None, None]) == "-"
+
+
+def test_verdicts_are_counted_per_kind():
+    rows = [{"vs_pfm": "above"}, {"vs_pfm": "tied"}, {"vs_pfm": "above"}, {}]
+    assert verdict_counts(rows, "pfm") == {"above": 2, "tied": 1, "below": 0}

@@ -19,7 +19,8 @@ import argparse
 import json
 from pathlib import Path
 
-from study_steps import ROOT, Plan, cell_name, cep, mean_escape, rows_of, run, verdict_counts
+from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run,
+                         verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
 from cep.runs.scheduler import Step, run_steps
@@ -50,9 +51,13 @@ def evaders(args) -> list[dict]:
 
 
 def eval_folder(args, evader: dict, strategy: str) -> Path:
+    """Where the evader's cells against ``strategy`` are: the reproduction's own sweep where it holds them with the
+    study's episode count (pairs need the same episodes), else the study's folder."""
     if strategy == "paper" and evader["trained_against"] in ("paper", "-") and args.reuse:
-        return args.reuse / "table1" / REPRODUCTION.get(evader["label"], "pfm") / (
+        sweep = args.reuse / "table1" / REPRODUCTION.get(evader["label"], "pfm") / (
             "" if evader["seed"] is None else f"seed{evader['seed']}")
+        if all(evaluated(sweep / cell_folder(cell) / "evaluation.json", args.episodes) for cell in CELLS):
+            return sweep
     seed = "" if evader["seed"] is None else f"_seed{evader['seed']}"
     return args.work / "evaluations" / strategy / f"{evader['label']}_{evader['trained_against']}{seed}"
 

@@ -71,6 +71,21 @@ def test_guard_stations_are_equally_spaced_inside_the_boundary_and_held():
     np.testing.assert_array_equal(chasing, [False, True, False, False])
 
 
+def test_a_pursuer_a_subnormal_length_from_its_station_holds_instead_of_overflowing():
+    # 1e-310 m from its station: speed / distance overflows to inf, and 0 * inf is the NaN the env refuses
+    guard = Guard(inset=5.0)
+    guard.start(Arena.build("rect200"), 4)
+    s = situation(guard.stations + np.array([[1e-310, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]]), np.ones((4, 2)),
+                  evader=(500.0, 500.0))
+    with np.errstate(all="raise"):
+        commanded, _ = guard.commands(s)
+    np.testing.assert_array_equal(commanded, 0.0)
+    still = situation([[0.0, 50.0]], [[1e-310, 0.0]], evader=(500.0, 500.0))
+    with np.errstate(all="raise"):
+        commanded, _ = Intercept().commands(still)  # patrol of a pursuer with no heading: it stands
+    np.testing.assert_array_equal(commanded, 0.0)
+
+
 def test_converge_shares_a_sighting_within_the_radius():
     # A senses the evader (8 m); B is 25 m from A, beyond its own range; C is 60 m from A
     s = situation([[8.0, 0.0], [8.0, 25.0], [8.0, 60.0]], [[0.0, 1.0], [0.0, 1.0], [1.0, 0.0]])

@@ -63,11 +63,15 @@ class PursuitStrategy(Protocol):
         ...
 
 
+#: below this (m, or m/s) a heading is undefined and the command is zero: dividing by a subnormal length overflows
+NO_HEADING = 1e-9
+
+
 def patrol(situation: PursuitSituation) -> np.ndarray:
     """Every pursuer on the heading the walls left it with, at its own patrol speed (the paper's patrol)."""
     v = situation.velocities
     speed = np.hypot(v[:, 0], v[:, 1])
-    scale = np.divide(situation.patrol_speeds, speed, out=np.zeros_like(speed), where=speed > 0)
+    scale = np.divide(situation.patrol_speeds, speed, out=np.zeros_like(speed), where=speed > NO_HEADING)
     return v * scale[:, None]
 
 
@@ -75,7 +79,7 @@ def towards(positions: np.ndarray, targets: np.ndarray, speed: float) -> np.ndar
     """Velocities at ``speed`` from each position straight to its target (zero where they coincide)."""
     offset = targets - positions
     dist = np.hypot(offset[:, 0], offset[:, 1])
-    scale = np.divide(speed, dist, out=np.zeros_like(dist), where=dist > 0)
+    scale = np.divide(speed, dist, out=np.zeros_like(dist), where=dist > NO_HEADING)
     return offset * scale[:, None]
 
 

@@ -40,6 +40,16 @@ def test_a_finished_cell_is_not_recomputed(tmp_path, monkeypatch, compose):
     assert again == json.loads((tmp_path / "evaluation.json").read_text()) == json.loads(json.dumps(first))
 
 
+def test_a_saved_cell_of_another_bank_or_episode_count_is_evaluated_again(tmp_path, compose, caplog):
+    evaluate(compose("agent=planner", "eval.episodes=3", "pursuers=5", entry="evaluate"), tmp_path)
+    more = evaluate(compose("agent=planner", "eval.episodes=4", "pursuers=5", entry="evaluate"), tmp_path)
+    assert more["metrics"]["episodes"] == 4 and "holds another evaluation" in caplog.text
+    test = evaluate(compose("agent=planner", "eval.episodes=4", "pursuers=5", "eval.bank=test", entry="evaluate"),
+                    tmp_path)
+    assert test["seed_bank"]["name"] == "test"
+    assert json.loads((tmp_path / "evaluation.json").read_text())["seed_bank"]["first_seed"] == 7_000_000
+
+
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory, smoke):
     """One trained SR2L smoke run for the evaluation tests (36 rays in the heading frame)."""

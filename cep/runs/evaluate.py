@@ -67,14 +67,21 @@ def evaluate_policy(policy: Policy, cfg: Config, env_kwargs: dict,
     """Play ``cfg.eval.episodes`` episodes of the seed bank: the result, in the one schema of
     ``evaluation.json`` (``metrics.json`` adds the training record), and the episodes."""
     start = time.perf_counter()
+    episodes = run_episodes(env_kwargs, policy, seed_bank(cfg.eval.first_seed, cfg.eval.episodes), cfg.eval.batch)
+    header = evaluation_header(cfg)
+    return {"agent": header["agent"], "policy": policy.label, "model": model, "cell": header["cell"],
+            "seed_bank": header["seed_bank"], "metrics": summarise(episodes),
+            "wall_s": round(time.perf_counter() - start, 2), "env": env_kwargs}, episodes
+
+
+def evaluation_header(cfg: Config) -> dict:
+    """What names an evaluation before it is played: the agent, the cell, the seed bank (a saved result with
+    another of these is not the one asked for)."""
     first = cfg.eval.first_seed
-    episodes = run_episodes(env_kwargs, policy, seed_bank(first, cfg.eval.episodes), cfg.eval.batch)
-    return {"agent": cfg.agent.name, "policy": policy.label, "model": model,
+    return {"agent": cfg.agent.name,
             "cell": {"pursuers": cfg.pursuers, "speed_ratio": cfg.speed_ratio, "sensing_ratio": cfg.sensing_ratio,
                      "arena": cfg.arena.spec()},
-            "seed_bank": {"name": bank_name(first), "first_seed": first, "episodes": cfg.eval.episodes},
-            "metrics": summarise(episodes), "wall_s": round(time.perf_counter() - start, 2),
-            "env": env_kwargs}, episodes
+            "seed_bank": {"name": bank_name(first), "first_seed": first, "episodes": cfg.eval.episodes}}
 
 
 def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[EvaluateRun, Path | None]:
@@ -191,8 +198,13 @@ def evaluate(cfg: EvaluateRun, out_dir: str | Path) -> dict:
     out_dir = Path(out_dir)
     done = out_dir / RESULT_FILE
     if done.is_file():
-        log.info("%s exists: cell already evaluated, skipping", done)
-        return json.loads(done.read_text())
+        saved = json.loads(done.read_text())
+        asked = json.loads(json.dumps(evaluation_header(cfg)))  # as saved: tuples become lists
+        differs = {key: saved.get(key) for key, value in asked.items() if saved.get(key) != value}
+        if not differs:
+            log.info("%s exists: cell already evaluated, skipping", done)
+            return saved
+        log.warning("%s holds another evaluation (%s): evaluating again", done, differs)
     torch.set_num_threads(cfg.torch_threads)
     policy, cfg, model = policy_for(cfg)
     env_kwargs = check_environment(cfg)

@@ -26,6 +26,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -264,6 +265,7 @@ def _property(overrides):
     COUNTS[outcome(overrides)] += 1
 
 
+@pytest.mark.slow  # ~30 s: the full suite's; the quick tier keeps the fast-path property below
 def test_every_override_set_is_honoured_or_refused_by_key(capsys):
     """At least 1000 random override sets; each honoured or refused with a ConfigError, none other."""
     COUNTS.clear()

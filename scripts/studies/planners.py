@@ -15,14 +15,13 @@ runs on pfm and IAC are the reproduction's (``--reuse``), trained by the same co
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
-from study_steps import CELLS, ROOT, Plan, cell_name, mean_escape, per_seed, plateau, rows_of, run, verdict_counts
+from study_steps import (CELLS, Plan, cell_name, mean_escape, per_seed, plateau, rows_of, run_study, study_arguments,
+                         verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.runs.scheduler import run_steps
 
 PLANNERS = ["pfm", "pfm_kb1", "straight", "search", "noisy"]
 SETTINGS = {"defaults": [], "algorithm1": ["experiment=paper/algorithm1"]}
@@ -118,27 +117,12 @@ def _wins(verdicts: list[dict]) -> str:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser = study_arguments(__doc__, "planners", "planners",
+                             "the reproduction's work folder: its SR2L (pfm) and IAC runs and sweeps")
     parser.add_argument("--planners", nargs="+", default=PLANNERS)
     parser.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS),
                         help="the SR2L settings trained (the report shows every setting, '-' where not run)")
-    parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "studies" / "planners")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "planners")
-    parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce",
-                        help="the reproduction's work folder: its SR2L (pfm) and IAC runs and sweeps")
-    parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE",
-                        help="overrides for every training, e.g. train.episodes=10 for a quick try")
-    parser.add_argument("--report-only", action="store_true")
-    args = parser.parse_args(argv)
-    args.work, args.out = args.work.resolve(), args.out.resolve()
-    args.reuse = args.reuse.resolve() if args.reuse and args.reuse.exists() else None
-    if not args.report_only:
-        run_steps(plan(args).steps(), args.jobs, run)
-    print((args.out / "planners.md").read_text() if report(args) else "")
-
+    run_study(parser.parse_args(argv), plan, report, "planners.md")
 
 if __name__ == "__main__":
     main()

@@ -15,15 +15,14 @@ default cell and the five V' = R' = 1 cells (1000 a cell), and is paired with PF
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
-from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run,
-                         verdict_counts)
+from study_steps import (CELLS, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run_study,
+                         study_arguments, verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.runs.scheduler import Step, run_steps
+from cep.runs.scheduler import Step
 
 STRATEGIES = ["paper", "intercept", "guard", "converge", "learned"]
 REPRODUCTION = {"sr2l": "sr2l", "sr2l_actor": "sr2l_actor", "iac": "iac"}  # evader -> its Table 1 sweep folder
@@ -137,28 +136,12 @@ def report(args) -> dict:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser = study_arguments(__doc__, "pursuit", "pursuers",
+                             "the reproduction's work folder: its SR2L and IAC runs and their Table 1 sweeps")
     parser.add_argument("--strategies", nargs="+", default=STRATEGIES, choices=STRATEGIES)
-    parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--jobs", type=int, default=2)
-    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "studies" / "pursuit")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "pursuers")
-    parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce",
-                        help="the reproduction's work folder: its SR2L and IAC runs and their Table 1 sweeps")
-    parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE",
-                        help="overrides for every evader's training, e.g. train.episodes=10 for a quick try")
     parser.add_argument("--pursuer-override", nargs="*", default=[], metavar="KEY=VALUE",
                         help="overrides for cep.train_pursuers, e.g. learn.timesteps=2000")
-    parser.add_argument("--report-only", action="store_true")
-    args = parser.parse_args(argv)
-    args.work, args.out = args.work.resolve(), args.out.resolve()
-    args.reuse = args.reuse.resolve() if args.reuse and args.reuse.exists() else None
-    if not args.report_only:
-        run_steps(plan(args).steps(), args.jobs, run)
-    report(args)
-    print((args.out / "pursuit.md").read_text())
-
+    run_study(parser.parse_args(argv), plan, report, "pursuit.md")
 
 if __name__ == "__main__":
     main()

@@ -7,6 +7,7 @@ policy on the same episodes, so any two of its rows pair episode by episode.
 
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -18,7 +19,7 @@ from cep.analysis.report import cell_key, collect_cells, convergence_episode, ta
 from cep.runs.checkpoints import latest_checkpoint
 from cep.runs.config import ConfigError
 from cep.runs.records import read_rows
-from cep.runs.scheduler import Step
+from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CELL = (1.5, 1.5, 30)
@@ -127,3 +128,29 @@ def per_seed(values) -> str:
     if all(v is None for v in values):
         return "-"
     return " / ".join("-" if v is None else f"{v:g}" for v in values)
+
+
+def study_arguments(doc: str, name: str, out: str, reuse_help: str) -> argparse.ArgumentParser:
+    """The options every study takes (a study adds its own): seeds, episodes a cell, jobs, its work and results
+    folders, the reproduction's folder to reuse, overrides of every training, report only."""
+    parser = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "studies" / name)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / out)
+    parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce", help=reuse_help)
+    parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="overrides for every training, e.g. train.episodes=10 for a quick try")
+    parser.add_argument("--report-only", action="store_true")
+    return parser
+
+
+def run_study(args, plan, report, page: str) -> None:
+    """Run the steps of ``plan(args)`` not yet done (unless --report-only), then write and print the report."""
+    args.work, args.out = args.work.resolve(), args.out.resolve()
+    args.reuse = args.reuse.resolve() if args.reuse and args.reuse.exists() else None
+    if not args.report_only:
+        run_steps(plan(args).steps(), args.jobs, run)
+    report(args)
+    print((args.out / page).read_text())

@@ -18,15 +18,14 @@ varies from day to day, so only ratios of one run compare; the load average is r
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import time
 from collections import defaultdict
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+
+from bench_output import emit, machine
 
 import cep
 from cep.agents.planner import PotentialField
@@ -188,8 +187,7 @@ def main() -> None:
                     by_key[(50, n_rays, policy, "gymnasium.make")] / by_key[(10, n_rays, policy, "gymnasium.make")], 3)
     resets = [reset_cost(m, 2000) for m in args.pursuers]
     report = {
-        "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine(),
-                    "cpus": os.cpu_count(), "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()]},
+        "machine": machine(),
         "first_step_s (compile or load the kernels)": first_step_s,
         "env": results,
         "scaling": scaling,
@@ -199,11 +197,7 @@ def main() -> None:
         "posggym_pursuit_evasion": posggym_figure(min(args.steps, 5000), args.seed),
     }
     report["targets"] = targets(by_key, scaling, resets, args.rays[0])
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit(report, args.out)
 
 
 def targets(by_key: dict, scaling: dict, resets: list[dict], n_rays: int) -> dict:

@@ -18,9 +18,7 @@ short sweep runs first. The machine is shared: compare ratios taken in one run.
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import platform
 import shutil
 import subprocess
 import sys
@@ -31,6 +29,8 @@ from pathlib import Path
 
 import numpy as np
 import torch
+
+from bench_output import emit, machine
 
 from cep.analysis.report import cell_of, collect_results
 from cep.runs.config import EvaluateRun, build_planner, check_environment, group_option, load_run_config
@@ -132,18 +132,13 @@ def main() -> None:
     kind = "planner" if args.model is None else args.policy
     ratio = sweep_s / bare_s
     target = TARGETS.get(kind)
-    text = json.dumps({"machine": {"node": platform.node(), "python": platform.python_version(), "cpus": os.cpu_count(),
-                                   "load_average_1min": round(os.getloadavg()[0], 2)},
-                      "policy": kind if args.model is None else f"{args.model} ({args.policy})",
-                      "cells": len(cells), "episodes_per_cell": args.episodes, "steps": steps,
-                      "sweep_s": round(sweep_s, 1), "bare_env_s": round(bare_s, 1),
-                      "bare_env_steps_per_s": round(steps / bare_s), "sweep_over_bare": round(ratio, 3),
-                      "target": target, "met": None if target is None else ratio <= target,
-                      "per_cell": cells}, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit({"machine": machine(),
+          "policy": kind if args.model is None else f"{args.model} ({args.policy})",
+          "cells": len(cells), "episodes_per_cell": args.episodes, "steps": steps,
+          "sweep_s": round(sweep_s, 1), "bare_env_s": round(bare_s, 1),
+          "bare_env_steps_per_s": round(steps / bare_s), "sweep_over_bare": round(ratio, 3),
+          "target": target, "met": None if target is None else ratio <= target,
+          "per_cell": cells}, args.out)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from bench_output import emit, machine
+
 from cep.runs.config import TrainRun
 from cep.runs.train import build_model, make_vec_env
 
@@ -110,18 +112,14 @@ def main() -> None:
     if args.scaffold_only:
         print(json.dumps(scaffold_vs_step(args.steps, args.seed)))
         return
-    report = {"machine": {"cpus": os.cpu_count(), "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()]},
+    report = {"machine": machine(),
               "scaffold": scaffold_vs_step(args.steps, args.seed),
               "training": [training_throughput(a, args.train_steps, args.seed) for a in ("iac", "sr2l")]}
     iac, sr2l = (r["steps_per_s"] for r in report["training"])
     report["training_sr2l_over_iac_time"] = round(iac / sr2l, 3)
     if args.baseline:
         report["against_baseline"] = against_baseline(args.baseline, args.steps // 4, args.rounds, args.seed)
-    text = json.dumps(report, indent=2)
-    print(text)
-    if args.out:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text + "\n")
+    emit(report, args.out)
 
 
 if __name__ == "__main__":

@@ -153,6 +153,29 @@ def test_a_planner_without_a_kernel_is_compared_through_python_with_the_same_num
                 break
 
 
+
+class Counting(PythonOnly):
+    calls = 0
+
+    def action(self, sensed):
+        self.calls += 1
+        return super().action(sensed)
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 5])
+def test_a_rollout_asks_the_planner_once_per_predicted_step_after_the_first_and_none_after_the_last(horizon,
+                                                                                                   make_env):
+    """Without pursuers and far from the wall no rollout ends early: the planner's own action, then H - 1 actions
+    in each of the two rollouts; the written-in ``out`` row is the action returned."""
+    env = make_env(n_pursuers=0).unwrapped
+    env.reset(seed=0)
+    planner, out = Counting(), np.full(2, np.nan, dtype=np.float32)
+    c = compare_with_planner(env.sensed, np.zeros(2, np.float32), planner, env.boundary, env.reward_params, horizon,
+                             10.0, out=out)
+    assert planner.calls == 1 + 2 * (horizon - 1)
+    assert c.planner_action is out
+    np.testing.assert_array_equal(out, PotentialField().action(env.sensed))
+
 @pytest.mark.parametrize("planner", [PotentialField(), StraightToBoundary(), HeadingSearch(headings=8, steps=3),
                                      Noisy(PotentialField(), p=0.5, seed=3)], ids=lambda p: p.name)
 def test_every_compiled_planner_is_its_own_action_inside_the_lookahead(planner, make_env):

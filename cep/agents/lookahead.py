@@ -22,8 +22,7 @@ import numpy as np
 from numba import njit
 
 from cep.agents.planner import kernel_of
-from cep.agents.planner.kernels import (RolloutModel, Situation, planner_direction, predicted_step, rollout_model,
-                                        situation, still_sensed)
+from cep.agents.planner.kernels import RolloutModel, planner_direction, predicted_step, rollout_model, situation, still_sensed
 from cep.sim.geometry import Boundary
 from cep.sim.types import RewardParams, Sensed
 
@@ -41,27 +40,31 @@ class Comparison(NamedTuple):
 def predicted_return(sensed: Sensed, action: np.ndarray, planner, boundary: Boundary, params: RewardParams,
                      horizon: int, capture_cost: float) -> float:
     """The predicted (undiscounted) return of ``action`` then the planner's actions, over ``horizon`` steps."""
-    model = rollout_model(params, boundary, capture_cost)
     kernel = kernel_of(planner)
     action = np.asarray(action, dtype=np.float64)
     if kernel is not None:
-        return _estimate_and_return(situation(sensed), action, int(horizon), model, kernel.kind, kernel.params)[1]
-    return _estimate_and_return_py(sensed, action, int(horizon), model, planner)[1]
+        return _estimate_and_return(*situation(sensed), action, int(horizon), kernel.kind, kernel.params,
+                                    *rollout_model(params, boundary, capture_cost))[1]
+    return _estimate_and_return_py(sensed, action, int(horizon), rollout_model(params, boundary, capture_cost),
+                                   planner)[1]
 
 
 def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner, boundary: Boundary,
-                         params: RewardParams, horizon: int, capture_cost: float) -> Comparison:
+                         params: RewardParams, horizon: int, capture_cost: float,
+                         out: np.ndarray | None = None) -> Comparison:
     """The planner's action, both one-step estimates and (``horizon > 1``) both predicted returns: the same numbers
     as ``planner.action``, ``predict_reward`` and :func:`predicted_return` one by one, in one compiled call where the
-    planner has a kernel (~5 Python calls an env and step fewer for SR2L's scaffold)."""
-    model = rollout_model(params, boundary, capture_cost)
-    actor_action = np.asarray(actor_action, dtype=np.float64)
+    planner has a kernel (~5 Python calls an env and step fewer for SR2L's scaffold). The planner's action is written
+    into ``out`` (a float32 (2,) array, e.g. a row of the batch's actions) where given."""
+    planner_action = np.empty(2, dtype=np.float32) if out is None else out
     kernel = kernel_of(planner)
-    if kernel is not None:
-        ax, ay, r_r, r_p, score_r, score_p = _compare(situation(sensed), actor_action, int(horizon), model,
-                                                      kernel.kind, kernel.params)
-        return Comparison(np.array((ax, ay), dtype=np.float32), r_r, r_p, score_r, score_p)
-    planner_action = np.asarray(planner.action(sensed), dtype=np.float32)
+    if kernel is not None:  # filled in place: returning a new array from compiled code costs more
+        return Comparison(planner_action, *_compare(*situation(sensed), np.asarray(actor_action), int(horizon),
+                                                    kernel.kind, kernel.params,
+                                                    *rollout_model(params, boundary, capture_cost), planner_action))
+    actor_action = np.asarray(actor_action, dtype=np.float64)
+    model = rollout_model(params, boundary, capture_cost)
+    planner_action[:] = planner.action(sensed)
     r_r, score_r = _estimate_and_return_py(sensed, actor_action, int(horizon), model, planner)
     r_p, score_p = _estimate_and_return_py(sensed, planner_action.astype(np.float64), int(horizon), model, planner)
     if horizon <= 1:
@@ -69,62 +72,76 @@ def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner, boun
     return Comparison(planner_action, r_r, r_p, score_r, score_p)
 
 
+# The compiled functions take a situation's values and a RolloutModel's fields one by one (cep.agents.planner.kernels says
+# why): (t, evader, pursuers, velocities, boundary_distance, boundary_point) and the model's from t_max to inv_edge_sq.
 @njit(cache=True)
-def _compare(s, actor_action, horizon, model, kind, params):
-    ax, ay = planner_direction(kind, params, s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance,
-                               s.boundary_point, model)
-    ax, ay = np.float32(ax), np.float32(ay)  # the planner's action is float32 (the env's action space)
-    r_r, score_r = _estimate_and_return(s, np.ascontiguousarray(actor_action), horizon, model, kind, params)
-    r_p, score_p = _estimate_and_return(s, np.array((np.float64(ax), np.float64(ay))), horizon, model, kind, params)
+def _compare(t, evader, pursuers, velocities, boundary_distance, boundary_point, actor_action, horizon, kind, params,
+             t_max, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost,
+             edge_starts, edge_vectors, inv_edge_sq, planner_action):
+    """:class:`Comparison`'s numbers; the planner's action written into ``planner_action`` (float32: the env's
+    action space). ``actor_action`` any float array."""
+    ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                               evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+    planner_action[0], planner_action[1] = ax, ay
+    r_r, score_r = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                                        actor_action.astype(np.float64), horizon, kind, params, t_max,
+                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
+                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
+    r_p, score_p = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                                        planner_action.astype(np.float64), horizon, kind, params, t_max,
+                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
+                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
     if horizon <= 1:  # the paper's comparator: the one-step estimates themselves
         score_r, score_p = r_r, r_p
-    return ax, ay, r_r, r_p, score_r, score_p
+    return r_r, r_p, score_r, score_p
 
 
 @njit(cache=True)
-def _estimate_and_return(s, action, horizon, model, kind, params):
+def _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point, action, horizon, kind,
+                         params, t_max, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
+                         capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq):
     """``action``'s one-step estimate (its first step's reward) and its predicted return over ``horizon`` steps,
     the compiled planner ``kind`` acting after the first."""
-    t, evader, pursuers, velocities, boundary_distance = s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance
     total, estimate = 0.0, 0.0
     for step in range(horizon):
         reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
-            t, evader, pursuers, velocities, boundary_distance, action, model)
+            t, evader, pursuers, velocities, boundary_distance, action, t_max, evader_max_speed, max_range, dt,
+            capture_radius, sign, escape_bonus, capture_penalty, edge_starts, edge_vectors, inv_edge_sq)
         if step == 0:
             estimate = reward
         total += reward
         if captured:
-            return estimate, total - model.capture_cost
+            return estimate, total - capture_cost
         t += 1.0
-        if escaped or t >= model.t_max:
+        if escaped or t >= t_max or step == horizon - 1:  # the last step: no planner action after it
             return estimate, total
         boundary_distance = boundary_next
-        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
+        pursuers, velocities = still_sensed(evader, pursuers, velocities, max_range)
         ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance,
-                                   np.array((bx, by)), model)
+                                   np.array((bx, by)), evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
         action = np.array((ax, ay))
     return estimate, total
 
 
-def _estimate_and_return_py(sensed: Sensed, action: np.ndarray, horizon: int, model: RolloutModel, planner):
+def _estimate_and_return_py(sensed: Sensed, action: np.ndarray, horizon: int, m: RolloutModel, planner):
     """:func:`_estimate_and_return` for a planner without a kernel: the same steps, its ``action`` asked in Python on
     each predicted state (a :class:`cep.sim.types.Sensed` of the predicted pursuers, evader and boundary)."""
-    s: Situation = situation(sensed)
-    t, evader, pursuers, velocities, boundary_distance = s.t, s.evader, s.pursuers, s.velocities, s.boundary_distance
+    t, evader, pursuers, velocities, boundary_distance, _ = situation(sensed)
     total, estimate = 0.0, 0.0
     for step in range(horizon):
         reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
-            t, evader, pursuers, velocities, boundary_distance, action, model)
+            t, evader, pursuers, velocities, boundary_distance, action, m.t_max, m.evader_max_speed, m.max_range, m.dt,
+            m.capture_radius, m.sign, m.escape_bonus, m.capture_penalty, m.edge_starts, m.edge_vectors, m.inv_edge_sq)
         if step == 0:
             estimate = reward
         total += reward
         if captured:
-            return estimate, total - model.capture_cost
+            return estimate, total - m.capture_cost
         t += 1.0
-        if escaped or t >= model.t_max:
+        if escaped or t >= m.t_max or step == horizon - 1:  # the last step: no planner action after it
             return estimate, total
         boundary_distance = boundary_next
-        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
+        pursuers, velocities = still_sensed(evader, pursuers, velocities, m.max_range)
         predicted = Sensed(int(t), evader, pursuers, velocities, boundary_distance, np.array((bx, by)),
                            sensed.reward_params, sensed.boundary)
         action = np.asarray(planner.action(predicted), dtype=np.float64)

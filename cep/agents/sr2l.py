@@ -173,14 +173,14 @@ def scaffold_step(envs: Sequence[ConfinementEscapeEnv], actor_action: np.ndarray
     scores ``obs`` with ``critic_values``.
     """
     n = len(envs)
-    planner_action = np.empty_like(actor_action)
-    r_r, r_p, score_r, score_p = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    planner_action = np.empty((n, 2), dtype=np.float32)  # the env's action space
+    r_r, r_p, score_r, score_p = np.empty((4, n))
     # the comparator's horizon (1: the estimates themselves); the critic scores one step of its own below
     horizon = scaffold.lookahead if scaffold.comparator == "estimator" else 1
     for i, env in enumerate(envs):
-        planner_action[i], r_r[i], r_p[i], score_r[i], score_p[i] = compare_with_planner(
+        _, r_r[i], r_p[i], score_r[i], score_p[i] = compare_with_planner(
             env.sensed, actor_action[i], planner, env.boundary, env.reward_params, horizon,
-            scaffold.lookahead_capture_cost)
+            scaffold.lookahead_capture_cost, out=planner_action[i])
     if scaffold.comparator == "critic":
         score_r, score_p = critic_values(obs, actor_action, planner_action)
     eps, beta = scaffold.epsilon, scaffold.beta

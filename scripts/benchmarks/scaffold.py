@@ -9,8 +9,9 @@
 2. Training env-steps per second of IAC and SR2L with the default settings (one gradient step per env
    step, [256, 256] nets, the channels, SR2L's imitation step, 1 torch thread), run one after the other.
 3. With ``--baseline``: the scaffold's cost of this checkout against another's (e.g. a worktree of an earlier
-   commit, with its own ``.venv`` if it has one), the two measured in alternating processes on the same states, the
-   median of ``--rounds`` each; the target: this checkout's scaffold within 10% of the baseline's.
+   commit, with its own ``.venv`` if it has one), the two measured in alternating processes on the same states,
+   ``--rounds`` of each; the ratio: the median over rounds of this / baseline within the round (also given: the ratios
+   of the medians and of the minima); the target: this checkout's scaffold within 10% of the baseline's.
 """
 
 from __future__ import annotations
@@ -90,11 +91,18 @@ def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict
         found["this"].append(scaffold_in(here, steps, seed))
         found["baseline"].append(scaffold_in(baseline.resolve(), steps, seed))
     median = {k: statistics.median(r["scaffold_us"] for r in v) for k, v in found.items()}
-    ratio = median["this"] / median["baseline"]
+    fastest = {k: min(r["scaffold_us"] for r in v) for k, v in found.items()}
+    # paired by round (the two processes of a round run back to back, on the machine as it is then): the shared
+    # machine's speed drifts 1.5x between rounds, more than the difference measured
+    paired = statistics.median(a["scaffold_us"] / b["scaffold_us"] for a, b in zip(found["this"], found["baseline"]))
     return {"baseline": str(baseline), "rounds": rounds, "steps_per_round": steps,
-            "scaffold_us_median": median, "this_over_baseline": round(ratio, 3), "target": "<= 1.1",
-            "met": ratio <= 1.1, "same_takeovers": found["this"][0]["takeover_rate"] ==
-            found["baseline"][0]["takeover_rate"], "rounds_measured": found}
+            "scaffold_us_median": median, "scaffold_us_min": fastest,
+            "this_over_baseline": round(paired, 3), "statistic": "median over rounds of this / baseline in the round",
+            "this_over_baseline_of_medians": round(median["this"] / median["baseline"], 3),
+            "this_over_baseline_of_minima": round(fastest["this"] / fastest["baseline"], 3),
+            "target": "<= 1.1", "met": paired <= 1.1,
+            "same_takeovers": found["this"][0]["takeover_rate"] == found["baseline"][0]["takeover_rate"],
+            "rounds_measured": found}
 
 
 def main() -> None:

@@ -53,8 +53,6 @@ class HeadingSearch:
         if sensed.boundary is None or sensed.reward_params is None:
             raise ValueError("heading search predicts with the arena and the evader's constants: give a Sensed that "
                              "carries them (the env's sensed does)")
-        s = situation(sensed)
-        kernel = self.kernel
-        return as_action(*planner_direction(kernel.kind, kernel.params, s.t, s.evader, s.pursuers, s.velocities,
-                                            s.boundary_distance, s.boundary_point,
-                                            rollout_model(sensed.reward_params, sensed.boundary, 0.0)))
+        m = rollout_model(sensed.reward_params, sensed.boundary, 0.0)
+        return as_action(*planner_direction(self.kernel.kind, self.kernel.params, *situation(sensed),
+                                            m.evader_max_speed, m.dt, m.edge_starts, m.edge_vectors, m.inv_edge_sq))

@@ -2,9 +2,11 @@
 
 One function, :func:`planner_direction`, computes any shipped planner's action inside compiled code from its
 :class:`cep.agents.planner.base.PlannerKernel` (a kind and a parameter array), so the lookahead's rollouts call no
-Python. Its inputs are one :class:`Situation` (what the evader senses, as plain arrays) and one :class:`RolloutModel`
-(what it knows: its reward's constants and the boundary). The estimator's model of a step is the env's own
-(:func:`cep.sim.reward.predicted_transition`): the evader moves by its action, each sensed pursuer at its sensed
+Python. What the evader senses is a :func:`situation` and what it knows (its reward's constants and the boundary) a
+:class:`RolloutModel`; compiled code takes both as their fields, one argument each, in field order (numba types plain
+numbers and arrays in C on each call, and passes them on at no cost; a NamedTuple argument costs ~2 us a call from
+Python and ~0.1 us a call inside, which cost the default scaffold 40%). The estimator's model of a step is the env's
+own (:func:`cep.sim.reward.predicted_transition`): the evader moves by its action, each sensed pursuer at its sensed
 velocity.
 """
 
@@ -26,17 +28,6 @@ from cep.sim.types import RewardParams, Sensed
 POTENTIAL_FIELD, STRAIGHT, HEADING_SEARCH, NOISY = 0, 1, 2, 3
 
 
-class Situation(NamedTuple):
-    """What the evader senses, as a rollout starts from it (:class:`cep.sim.types.Sensed` in plain arrays)."""
-
-    t: float
-    evader: np.ndarray  # (2,)
-    pursuers: np.ndarray  # (k, 2), contiguous float64
-    velocities: np.ndarray  # (k, 2)
-    boundary_distance: float  # signed
-    boundary_point: np.ndarray  # (2,), the nearest
-
-
 class RolloutModel(NamedTuple):
     """What a rollout knows: the evader's and the reward's constants, the cost of a predicted capture, the
     boundary's edges."""
@@ -55,11 +46,14 @@ class RolloutModel(NamedTuple):
     inv_edge_sq: np.ndarray
 
 
-def situation(sensed: Sensed) -> Situation:
-    return Situation(float(sensed.t), np.asarray(sensed.evader_position, dtype=np.float64),
-                     np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
-                     np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64),
-                     float(sensed.boundary_distance), np.asarray(sensed.nearest_boundary_point, dtype=np.float64))
+def situation(sensed: Sensed) -> tuple:
+    """What the evader senses, as a rollout starts from it, in plain values: (t, evader (2,), pursuers (k, 2)
+    contiguous, their velocities (k, 2), the signed boundary distance, the nearest boundary point (2,)), float64.
+    A tuple, not a NamedTuple: it is unpacked into a compiled call on every step, and building one costs more."""
+    return (float(sensed.t), np.asarray(sensed.evader_position, dtype=np.float64),
+            np.ascontiguousarray(sensed.pursuer_positions, dtype=np.float64),
+            np.ascontiguousarray(sensed.pursuer_velocities, dtype=np.float64), float(sensed.boundary_distance),
+            np.asarray(sensed.nearest_boundary_point, dtype=np.float64))
 
 
 @lru_cache(maxsize=256)  # one per env and horizon cost: the scaffold asks on every step, the arena never changes
@@ -70,13 +64,14 @@ def rollout_model(params: RewardParams, boundary: Boundary, capture_cost: float)
 
 
 @njit(cache=True)
-def predicted_step(t, evader, pursuers, velocities, boundary_distance, action, model):
+def predicted_step(t, evader, pursuers, velocities, boundary_distance, action, t_max, evader_max_speed, max_range, dt,
+                   capture_radius, sign, escape_bonus, capture_penalty, edge_starts, edge_vectors, inv_edge_sq):
     """One step of the estimator's model from step ``t``: (reward, escaped, captured, evader, pursuers, signed d_b,
     nearest boundary x, y)."""
     r, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_transition(
-        t + 1.0, model.t_max, evader, pursuers, velocities, boundary_distance, action, model.evader_max_speed,
-        model.max_range, model.dt, model.capture_radius, model.edge_starts, model.edge_vectors, model.inv_edge_sq)
-    reward = step_reward(r, escaped, captured, model.sign, model.escape_bonus, model.capture_penalty)
+        t + 1.0, t_max, evader, pursuers, velocities, boundary_distance, action, evader_max_speed, max_range, dt,
+        capture_radius, edge_starts, edge_vectors, inv_edge_sq)
+    reward = step_reward(r, escaped, captured, sign, escape_bonus, capture_penalty)
     return reward, escaped, captured, evader, pursuers, boundary_next, bx, by
 
 
@@ -110,7 +105,8 @@ def _closest_pursuit(evader, heading, pursuers, chase, steps, step_length, dt):
 
 
 @njit(cache=True)
-def _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
+def _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, evader_max_speed, dt,
+                      edge_starts, edge_vectors, inv_edge_sq):
     """Heading search (params: headings, steps, k_p, k_b, margin): of the potential field's direction and
     ``headings`` evenly spaced ones, the one that brings the evader nearest the boundary (signed, past it best) after
     ``steps`` steps at full speed while every sensed pursuer, chasing it head-on at the fastest sensed speed, stays
@@ -122,7 +118,7 @@ def _search_direction(params, t, evader, pursuers, velocities, boundary_distance
     chase = 0.0
     for i in range(velocities.shape[0]):
         chase = max(chase, math.hypot(velocities[i, 0], velocities[i, 1]))
-    step_length = model.evader_max_speed * model.dt
+    step_length = evader_max_speed * dt
     best_safe, best_value, best_x, best_y = False, -np.inf, fx, fy
     for k in range(-1, headings):
         if k < 0:  # the field's own direction first: it wins a tie
@@ -130,8 +126,8 @@ def _search_direction(params, t, evader, pursuers, velocities, boundary_distance
         else:
             angle = 2.0 * math.pi * k / headings
             hx, hy = math.cos(angle), math.sin(angle)
-        ex, ey, closest = _closest_pursuit(evader, np.array((hx, hy)), pursuers, chase, steps, step_length, model.dt)
-        dist, _, _, inside = nearest_point(ex, ey, model.edge_starts, model.edge_vectors, model.inv_edge_sq)
+        ex, ey, closest = _closest_pursuit(evader, np.array((hx, hy)), pursuers, chase, steps, step_length, dt)
+        dist, _, _, inside = nearest_point(ex, ey, edge_starts, edge_vectors, inv_edge_sq)
         safe = closest >= margin
         value = -(dist if inside else -dist) if safe else closest  # progress where safe, else the safest
         if (safe and not best_safe) or (safe == best_safe and value > best_value):
@@ -164,24 +160,33 @@ def state_uniforms(seed, t, x, y):
 
 
 @njit(cache=True)
-def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
+def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, evader_max_speed,
+                    dt, edge_starts, edge_vectors, inv_edge_sq):
     if kind == POTENTIAL_FIELD:
         return direction(evader, pursuers, boundary_point, params[0], params[1])
     if kind == STRAIGHT:
         bx, by = boundary_point[0] - evader[0], boundary_point[1] - evader[1]
         norm = math.hypot(bx, by)
         return (bx / norm, by / norm) if norm > 0.0 else (0.0, 0.0)
-    return _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
+    return _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                             evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
 
 
-@njit(cache=True)
-def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
-    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given. NOISY's params:
-    the probability of a uniform action, the seed, the base planner's kind, then the base planner's params."""
+# inlined into the lookahead, the default (PFM) tested first: ~0.3 us a predicted step less than a call through the
+# other planners' branches
+@njit(cache=True, inline="always")
+def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                      evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq):
+    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given (with what it
+    knows of the evader and the boundary). NOISY's params: the probability of a uniform action, the seed, the base
+    planner's kind, then the base planner's params."""
+    if kind == POTENTIAL_FIELD:
+        return direction(evader, pursuers, boundary_point, params[0], params[1])
     if kind == NOISY:
         u = state_uniforms(int(params[1]), t, evader[0], evader[1])
         if u[0] < params[0]:
             return 2.0 * u[1] - 1.0, 2.0 * u[2] - 1.0
         return _base_direction(int(params[2]), params[3:], t, evader, pursuers, velocities, boundary_distance,
-                               boundary_point, model)
-    return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
+                               boundary_point, evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+    return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                           evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)

@@ -257,7 +257,7 @@ class Arena:
     start_center: tuple[float, float]
     edges: np.ndarray
     max_boundary_distance: float
-    _regions: dict = field(default_factory=dict, repr=False, compare=False)  # clearance -> (region, its box)
+    _regions: dict = field(default_factory=dict, repr=False, compare=False)  # clearance -> _region's answer
 
     def __post_init__(self):
         self._boundary = Boundary(self.edges)
@@ -282,19 +282,20 @@ class Arena:
 
     def sample_pursuer_positions(self, rng: np.random.Generator, n: int, clearance: float) -> np.ndarray:
         """``n`` points uniform in the arena minus the start region, at least ``clearance`` from the boundary."""
-        region, box_lo, box_hi = self._region(clearance)
-        if region.area < _MIN_ACCEPTANCE * float(np.prod(box_hi - box_lo)):
+        region, box_lo, box_span, sliver = self._region(clearance)
+        if sliver:
             return _sample_in_triangles(rng, region, n)
         boundary = self._boundary
         out = np.empty((0, 2))
         while len(out) < n:  # rejection sampling, compiled; the acceptance rate is the area ratio
-            batch = rng.uniform(box_lo, box_hi, size=(max(2 * (n - len(out)), 16), 2))
+            batch = uniform_in_box(rng, box_lo, box_span, (max(2 * (n - len(out)), 16), 2))
             keep = clear_of_boundary(batch, boundary.a, boundary.e, boundary.inv_ee, clearance, self._start_box)
             out = batch[keep] if not len(out) else np.concatenate([out, batch[keep]])
         return out[:n]
 
-    def _region(self, clearance: float) -> tuple[Polygon, np.ndarray, np.ndarray]:
-        """Where pursuers may start, and its bounding box; built and checked for room once per clearance."""
+    def _region(self, clearance: float) -> tuple[Polygon, np.ndarray, np.ndarray, bool]:
+        """Where pursuers may start, its bounding box (corner and size) and whether it is a sliver of that box;
+        built and checked for room once per clearance."""
         found = self._regions.get(clearance)
         if found is None:
             region = self.polygon.buffer(-clearance).difference(self.start)
@@ -302,11 +303,19 @@ class Arena:
                 raise ValueError(
                     f"no room for pursuers: the arena minus the start region, shrunk by {clearance} m, is empty")
             x0, y0, x1, y1 = region.bounds
-            self._regions[clearance] = found = (region, np.array((x0, y0)), np.array((x1, y1)))
+            span = np.array((x1 - x0, y1 - y0))
+            sliver = region.area < _MIN_ACCEPTANCE * float(np.prod(span))
+            self._regions[clearance] = found = (region, np.array((x0, y0)), span, sliver)
         return found
 
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
-        return rng.uniform(self._start_box[:2], self._start_box[2:])
+        return uniform_in_box(rng, self._start_box[:2], self._start_box[2:] - self._start_box[:2], 2)
+
+
+def uniform_in_box(rng: np.random.Generator, low: np.ndarray, span: np.ndarray, size) -> np.ndarray:
+    """``rng.uniform(low, low + span, size)``: its very draws and arithmetic (low + span * u, u from
+    ``rng.random``), without the broadcasting of array bounds that costs a reset ~5 us a call."""
+    return low + span * rng.random(size)
 
 
 #: below this ratio of the pursuers' region to its bounding box (a thin sliver: pursuers nearly as wide as the

@@ -224,7 +224,8 @@ class ConfinementEscapeEnv(gym.Env):
             positions, headings, speeds, radii = self._option_pursuers(options["pursuers"], rng)
 
         self.patrol_speeds, self.sensing_radii = speeds, radii
-        velocities = np.column_stack([np.cos(headings), np.sin(headings)]) * speeds[:, None]
+        velocities = np.empty((len(headings), 2))
+        velocities[:, 0], velocities[:, 1] = np.cos(headings) * speeds, np.sin(headings) * speeds
         m = len(positions)
         if m != self.world.n_pursuers:  # only a reset option changes the count: a world for it
             self.world = World(self.arena.edges, m, self.pursuer_radius, self.dt)

@@ -22,7 +22,8 @@ import numpy as np
 from numba import njit
 
 from cep.agents.planner import kernel_of
-from cep.agents.planner.kernels import RolloutModel, planner_direction, predicted_step, rollout_model, situation, still_sensed
+from cep.agents.planner.kernels import (RolloutModel, model_of, planner_direction, predicted_step, rollout_arrays,
+                                        rollout_model, situation, still_sensed)
 from cep.sim.geometry import Boundary
 from cep.sim.types import RewardParams, Sensed
 
@@ -43,8 +44,8 @@ def predicted_return(sensed: Sensed, action: np.ndarray, planner, boundary: Boun
     kernel = kernel_of(planner)
     action = np.asarray(action, dtype=np.float64)
     if kernel is not None:
-        return _estimate_and_return(*situation(sensed), action, int(horizon), kernel.kind, kernel.params,
-                                    *rollout_model(params, boundary, capture_cost))[1]
+        return _predicted_return(*situation(sensed), action, int(horizon), kernel.kind, kernel.params,
+                                 *rollout_arrays(params, boundary, capture_cost))
     return _estimate_and_return_py(sensed, action, int(horizon), rollout_model(params, boundary, capture_cost),
                                    planner)[1]
 
@@ -61,7 +62,7 @@ def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner, boun
     if kernel is not None:  # filled in place: returning a new array from compiled code costs more
         return Comparison(planner_action, *_compare(*situation(sensed), np.asarray(actor_action), int(horizon),
                                                     kernel.kind, kernel.params,
-                                                    *rollout_model(params, boundary, capture_cost), planner_action))
+                                                    *rollout_arrays(params, boundary, capture_cost), planner_action))
     actor_action = np.asarray(actor_action, dtype=np.float64)
     model = rollout_model(params, boundary, capture_cost)
     planner_action[:] = planner.action(sensed)
@@ -72,53 +73,51 @@ def compare_with_planner(sensed: Sensed, actor_action: np.ndarray, planner, boun
     return Comparison(planner_action, r_r, r_p, score_r, score_p)
 
 
-# The compiled functions take a situation's values and a RolloutModel's fields one by one (cep.agents.planner.kernels says
-# why): (t, evader, pursuers, velocities, boundary_distance, boundary_point) and the model's from t_max to inv_edge_sq.
+# The compiled entry points take a situation's values (kernels.situation) and the model as kernels.rollout_arrays.
 @njit(cache=True)
 def _compare(t, evader, pursuers, velocities, boundary_distance, boundary_point, actor_action, horizon, kind, params,
-             t_max, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus, capture_penalty, capture_cost,
-             edge_starts, edge_vectors, inv_edge_sq, planner_action):
+             scalars, edge_starts, edge_vectors, inv_edge_sq, planner_action):
     """:class:`Comparison`'s numbers; the planner's action written into ``planner_action`` (float32: the env's
     action space). ``actor_action`` any float array."""
-    ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                               evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+    model = model_of(scalars, edge_starts, edge_vectors, inv_edge_sq)
+    ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
     planner_action[0], planner_action[1] = ax, ay
-    r_r, score_r = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                                        actor_action.astype(np.float64), horizon, kind, params, t_max,
-                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
-                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
-    r_p, score_p = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                                        planner_action.astype(np.float64), horizon, kind, params, t_max,
-                                        evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
-                                        capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq)
+    r_r, score_r = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance,
+                                        actor_action.astype(np.float64), horizon, kind, params, model)
+    r_p, score_p = _estimate_and_return(t, evader, pursuers, velocities, boundary_distance,
+                                        planner_action.astype(np.float64), horizon, kind, params, model)
     if horizon <= 1:  # the paper's comparator: the one-step estimates themselves
         score_r, score_p = r_r, r_p
     return r_r, r_p, score_r, score_p
 
 
 @njit(cache=True)
-def _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, boundary_point, action, horizon, kind,
-                         params, t_max, evader_max_speed, max_range, dt, capture_radius, sign, escape_bonus,
-                         capture_penalty, capture_cost, edge_starts, edge_vectors, inv_edge_sq):
+def _predicted_return(t, evader, pursuers, velocities, boundary_distance, boundary_point, action, horizon, kind, params,
+                      scalars, edge_starts, edge_vectors, inv_edge_sq):
+    return _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, action, horizon, kind, params,
+                                model_of(scalars, edge_starts, edge_vectors, inv_edge_sq))[1]
+
+
+@njit(cache=True, inline="always")
+def _estimate_and_return(t, evader, pursuers, velocities, boundary_distance, action, horizon, kind, params, model):
     """``action``'s one-step estimate (its first step's reward) and its predicted return over ``horizon`` steps,
     the compiled planner ``kind`` acting after the first."""
     total, estimate = 0.0, 0.0
     for step in range(horizon):
         reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
-            t, evader, pursuers, velocities, boundary_distance, action, t_max, evader_max_speed, max_range, dt,
-            capture_radius, sign, escape_bonus, capture_penalty, edge_starts, edge_vectors, inv_edge_sq)
+            t, evader, pursuers, velocities, boundary_distance, action, model)
         if step == 0:
             estimate = reward
         total += reward
         if captured:
-            return estimate, total - capture_cost
+            return estimate, total - model.capture_cost
         t += 1.0
-        if escaped or t >= t_max or step == horizon - 1:  # the last step: no planner action after it
+        if escaped or t >= model.t_max or step == horizon - 1:  # the last step: no planner action after it
             return estimate, total
         boundary_distance = boundary_next
-        pursuers, velocities = still_sensed(evader, pursuers, velocities, max_range)
+        pursuers, velocities = still_sensed(evader, pursuers, velocities, model.max_range)
         ax, ay = planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance,
-                                   np.array((bx, by)), evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+                                   np.array((bx, by)), model)
         action = np.array((ax, ay))
     return estimate, total
 
@@ -130,8 +129,7 @@ def _estimate_and_return_py(sensed: Sensed, action: np.ndarray, horizon: int, m:
     total, estimate = 0.0, 0.0
     for step in range(horizon):
         reward, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_step(
-            t, evader, pursuers, velocities, boundary_distance, action, m.t_max, m.evader_max_speed, m.max_range, m.dt,
-            m.capture_radius, m.sign, m.escape_bonus, m.capture_penalty, m.edge_starts, m.edge_vectors, m.inv_edge_sq)
+            t, evader, pursuers, velocities, boundary_distance, action, m)
         if step == 0:
             estimate = reward
         total += reward

@@ -9,7 +9,7 @@
 2. Training env-steps per second of IAC and SR2L with the default settings (one gradient step per env
    step, [256, 256] nets, the channels, SR2L's imitation step, 1 torch thread), run one after the other.
 3. With ``--baseline``: the scaffold's cost of this checkout against another's (e.g. a worktree of an earlier
-   commit, with its own ``.venv`` if it has one), the two measured in alternating processes on the same states,
+   commit, with its own ``.venv`` if it has one), the two measured in alternating processes (ABBA) on the same states,
    ``--rounds`` of each; the ratio: the median over rounds of this / baseline within the round (also given: the ratios
    of the medians and of the minima); the target: this checkout's scaffold within 10% of the baseline's.
 """
@@ -87,9 +87,10 @@ def scaffold_in(checkout: Path, steps: int, seed: int) -> dict:
 def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict:
     here = Path(__file__).resolve().parents[2]
     found: dict[str, list[dict]] = {"this": [], "baseline": []}
-    for _ in range(rounds):
-        found["this"].append(scaffold_in(here, steps, seed))
-        found["baseline"].append(scaffold_in(baseline.resolve(), steps, seed))
+    for round_ in range(rounds):  # which goes first alternates: a drift of the machine's speed favours neither
+        order = ("this", "baseline") if round_ % 2 == 0 else ("baseline", "this")
+        for which in order:
+            found[which].append(scaffold_in(here if which == "this" else baseline.resolve(), steps, seed))
     median = {k: statistics.median(r["scaffold_us"] for r in v) for k, v in found.items()}
     fastest = {k: min(r["scaffold_us"] for r in v) for k, v in found.items()}
     # paired by round (the two processes of a round run back to back, on the machine as it is then): the shared

@@ -53,6 +53,5 @@ class HeadingSearch:
         if sensed.boundary is None or sensed.reward_params is None:
             raise ValueError("heading search predicts with the arena and the evader's constants: give a Sensed that "
                              "carries them (the env's sensed does)")
-        m = rollout_model(sensed.reward_params, sensed.boundary, 0.0)
         return as_action(*planner_direction(self.kernel.kind, self.kernel.params, *situation(sensed),
-                                            m.evader_max_speed, m.dt, m.edge_starts, m.edge_vectors, m.inv_edge_sq))
+                                            rollout_model(sensed.reward_params, sensed.boundary, 0.0)))

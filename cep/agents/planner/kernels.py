@@ -2,12 +2,13 @@
 
 One function, :func:`planner_direction`, computes any shipped planner's action inside compiled code from its
 :class:`cep.agents.planner.base.PlannerKernel` (a kind and a parameter array), so the lookahead's rollouts call no
-Python. What the evader senses is a :func:`situation` and what it knows (its reward's constants and the boundary) a
-:class:`RolloutModel`; compiled code takes both as their fields, one argument each, in field order (numba types plain
-numbers and arrays in C on each call, and passes them on at no cost; a NamedTuple argument costs ~2 us a call from
-Python and ~0.1 us a call inside, which cost the default scaffold 40%). The estimator's model of a step is the env's
-own (:func:`cep.sim.reward.predicted_transition`): the evader moves by its action, each sensed pursuer at its sensed
-velocity.
+Python. What the evader senses is a :func:`situation` (plain values) and what it knows (its reward's constants and
+the boundary) one :class:`RolloutModel`, which the kernels pass on as one argument. A compiled entry point takes the
+model as :func:`rollout_arrays` (four arrays, which numba types in C on each call; a NamedTuple argument from Python
+costs ~2 us a call) and builds it inside (:func:`model_of`); the kernels of a rollout are inlined into it, so the
+structure costs nothing inside (passed from call to call it cost the default scaffold ~15%). The estimator's model
+of a step is the env's own (:func:`cep.sim.reward.predicted_transition`): the evader moves by its action, each
+sensed pursuer at its sensed velocity.
 """
 
 from __future__ import annotations
@@ -63,19 +64,36 @@ def rollout_model(params: RewardParams, boundary: Boundary, capture_cost: float)
                         float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
 
 
-@njit(cache=True)
-def predicted_step(t, evader, pursuers, velocities, boundary_distance, action, t_max, evader_max_speed, max_range, dt,
-                   capture_radius, sign, escape_bonus, capture_penalty, edge_starts, edge_vectors, inv_edge_sq):
+@lru_cache(maxsize=256)
+def rollout_arrays(params: RewardParams, boundary: Boundary, capture_cost: float) -> tuple:
+    """:func:`rollout_model` as a compiled entry point takes it: its scalars (field order) in one array, then the
+    boundary's three edge arrays."""
+    model = rollout_model(params, boundary, capture_cost)
+    return np.array(model[:_SCALARS], dtype=np.float64), model.edge_starts, model.edge_vectors, model.inv_edge_sq
+
+
+_SCALARS = 9  # RolloutModel's scalar fields, t_max to capture_cost
+
+
+@njit(cache=True, inline="always")
+def model_of(scalars, edge_starts, edge_vectors, inv_edge_sq):
+    """The :class:`RolloutModel` of :func:`rollout_arrays`, built inside compiled code."""
+    return RolloutModel(scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], scalars[5], scalars[6],
+                        scalars[7], scalars[8], edge_starts, edge_vectors, inv_edge_sq)
+
+
+@njit(cache=True, inline="always")
+def predicted_step(t, evader, pursuers, velocities, boundary_distance, action, model):
     """One step of the estimator's model from step ``t``: (reward, escaped, captured, evader, pursuers, signed d_b,
     nearest boundary x, y)."""
     r, escaped, captured, evader, pursuers, boundary_next, bx, by = predicted_transition(
-        t + 1.0, t_max, evader, pursuers, velocities, boundary_distance, action, evader_max_speed, max_range, dt,
-        capture_radius, edge_starts, edge_vectors, inv_edge_sq)
-    reward = step_reward(r, escaped, captured, sign, escape_bonus, capture_penalty)
+        t + 1.0, model.t_max, evader, pursuers, velocities, boundary_distance, action, model.evader_max_speed,
+        model.max_range, model.dt, model.capture_radius, model.edge_starts, model.edge_vectors, model.inv_edge_sq)
+    reward = step_reward(r, escaped, captured, model.sign, model.escape_bonus, model.capture_penalty)
     return reward, escaped, captured, evader, pursuers, boundary_next, bx, by
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def still_sensed(evader, pursuers, velocities, max_range):
     """The predicted pursuers still within R_e of the predicted evader (the others drop out of the rollout)."""
     dx, dy = pursuers[:, 0] - evader[0], pursuers[:, 1] - evader[1]
@@ -105,8 +123,7 @@ def _closest_pursuit(evader, heading, pursuers, chase, steps, step_length, dt):
 
 
 @njit(cache=True)
-def _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, evader_max_speed, dt,
-                      edge_starts, edge_vectors, inv_edge_sq):
+def _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
     """Heading search (params: headings, steps, k_p, k_b, margin): of the potential field's direction and
     ``headings`` evenly spaced ones, the one that brings the evader nearest the boundary (signed, past it best) after
     ``steps`` steps at full speed while every sensed pursuer, chasing it head-on at the fastest sensed speed, stays
@@ -118,7 +135,7 @@ def _search_direction(params, t, evader, pursuers, velocities, boundary_distance
     chase = 0.0
     for i in range(velocities.shape[0]):
         chase = max(chase, math.hypot(velocities[i, 0], velocities[i, 1]))
-    step_length = evader_max_speed * dt
+    step_length = model.evader_max_speed * model.dt
     best_safe, best_value, best_x, best_y = False, -np.inf, fx, fy
     for k in range(-1, headings):
         if k < 0:  # the field's own direction first: it wins a tie
@@ -126,8 +143,8 @@ def _search_direction(params, t, evader, pursuers, velocities, boundary_distance
         else:
             angle = 2.0 * math.pi * k / headings
             hx, hy = math.cos(angle), math.sin(angle)
-        ex, ey, closest = _closest_pursuit(evader, np.array((hx, hy)), pursuers, chase, steps, step_length, dt)
-        dist, _, _, inside = nearest_point(ex, ey, edge_starts, edge_vectors, inv_edge_sq)
+        ex, ey, closest = _closest_pursuit(evader, np.array((hx, hy)), pursuers, chase, steps, step_length, model.dt)
+        dist, _, _, inside = nearest_point(ex, ey, model.edge_starts, model.edge_vectors, model.inv_edge_sq)
         safe = closest >= margin
         value = -(dist if inside else -dist) if safe else closest  # progress where safe, else the safest
         if (safe and not best_safe) or (safe == best_safe and value > best_value):
@@ -160,25 +177,21 @@ def state_uniforms(seed, t, x, y):
 
 
 @njit(cache=True)
-def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, evader_max_speed,
-                    dt, edge_starts, edge_vectors, inv_edge_sq):
+def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
     if kind == POTENTIAL_FIELD:
         return direction(evader, pursuers, boundary_point, params[0], params[1])
     if kind == STRAIGHT:
         bx, by = boundary_point[0] - evader[0], boundary_point[1] - evader[1]
         norm = math.hypot(bx, by)
         return (bx / norm, by / norm) if norm > 0.0 else (0.0, 0.0)
-    return _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                             evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+    return _search_direction(params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
 
 
 # inlined into the lookahead, the default (PFM) tested first: ~0.3 us a predicted step less than a call through the
 # other planners' branches
 @njit(cache=True, inline="always")
-def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                      evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq):
-    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given (with what it
-    knows of the evader and the boundary). NOISY's params: the probability of a uniform action, the seed, the base
+def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
+    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given. NOISY's params: the probability of a uniform action, the seed, the base
     planner's kind, then the base planner's params."""
     if kind == POTENTIAL_FIELD:
         return direction(evader, pursuers, boundary_point, params[0], params[1])
@@ -187,6 +200,5 @@ def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_di
         if u[0] < params[0]:
             return 2.0 * u[1] - 1.0, 2.0 * u[2] - 1.0
         return _base_direction(int(params[2]), params[3:], t, evader, pursuers, velocities, boundary_distance,
-                               boundary_point, evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
-    return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
-                           evader_max_speed, dt, edge_starts, edge_vectors, inv_edge_sq)
+                               boundary_point, model)
+    return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)

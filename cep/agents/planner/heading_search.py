@@ -48,10 +48,10 @@ class HeadingSearch:
         return PlannerKernel(HEADING_SEARCH, np.array((self.headings, self.steps, self.k_p, self.k_b, self.margin)))
 
     def action(self, sensed: Sensed) -> np.ndarray:
-        from cep.agents.planner.kernels import planner_direction, rollout_model, situation
+        from cep.agents.planner.kernels import planner_direction_entry, rollout_arrays, situation
 
         if sensed.boundary is None or sensed.reward_params is None:
             raise ValueError("heading search predicts with the arena and the evader's constants: give a Sensed that "
                              "carries them (the env's sensed does)")
-        return as_action(*planner_direction(self.kernel.kind, self.kernel.params, *situation(sensed),
-                                            rollout_model(sensed.reward_params, sensed.boundary, 0.0)))
+        return as_action(*planner_direction_entry(self.kernel.kind, self.kernel.params, *situation(sensed),
+                                                  *rollout_arrays(sensed.reward_params, sensed.boundary, 0.0)))

@@ -202,3 +202,12 @@ def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_di
         return _base_direction(int(params[2]), params[3:], t, evader, pursuers, velocities, boundary_distance,
                                boundary_point, model)
     return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
+
+
+@njit(cache=True)
+def planner_direction_entry(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, scalars,
+                            edge_starts, edge_vectors, inv_edge_sq):
+    """:func:`planner_direction` called from Python (a planner's own ``action``): the model as
+    :func:`rollout_arrays`."""
+    return planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point,
+                             model_of(scalars, edge_starts, edge_vectors, inv_edge_sq))

@@ -8,7 +8,8 @@ disk), so each configuration first runs 1,000 untimed steps. Random actions and 
 for each pursuer count and LIDAR resolution, in one process, resets included, through ``gymnasium.make``
 (its wrappers included) and on the bare env. posggym's pymunk pursuit-evasion env is timed beside it where posggym
 is installed. ``targets`` sets each figure beside its target, measured in this one run (the machine's speed
-varies from day to day, so only ratios of one run compare; the load average is recorded with them):
+varies from day to day, so only ratios of one run compare; the load average is recorded with them). The grid and the
+resets are timed ``--repeats`` times over, each figure the median of its repeats:
 
 - the cost of a step from 10 to 50 pursuers <= 1.5x, with random actions and with the planner (72 rays);
 - a reset <= 2 steps' cost at 30 pursuers, with a seed and without;
@@ -18,6 +19,7 @@ varies from day to day, so only ratios of one run compare; the load average is r
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -158,6 +160,7 @@ def main() -> None:
     parser.add_argument("--rays", type=int, nargs="+", default=[72, 360])
     parser.add_argument("--arena", default="rect200")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeats", type=int, default=5, help="the grid and the resets timed this many times over")
     parser.add_argument("--out", type=Path, help="also write the JSON here")
     args = parser.parse_args()
 
@@ -166,26 +169,51 @@ def main() -> None:
     warm.reset(seed=0)
     warm.step(warm.action_space.sample())  # the first call compiles or loads every kernel
     first_step_s = round(time.perf_counter() - compile_start, 2)
-    results = []
+    envs = {}
     for n_rays in args.rays:
         for m in args.pursuers:
             for wrapped in (True, False):
                 env = gym.make(cep.ENV_ID, arena=args.arena, n_pursuers=m, n_rays=n_rays) if wrapped else \
                     env_module.ConfinementEscapeEnv(arena=args.arena, n_pursuers=m, n_rays=n_rays)
                 steps_per_second(env, "random", 1000, args.seed)  # warm-up
-                for policy in ("random", "planner"):
-                    row = {"arena": args.arena, "pursuers": m, "n_rays": n_rays, "policy": policy,
-                           "through": "gymnasium.make" if wrapped else "bare env"}
-                    row.update(steps_per_second(env, policy, args.steps, args.seed))
-                    results.append(row)
+                envs[(m, n_rays, "gymnasium.make" if wrapped else "bare env")] = env
+    # the whole grid and the resets --repeats times over; each figure the median of its repeats, each ratio the
+    # median of the ratios within a repeat (its two sides measured seconds apart): the shared machine's speed
+    # drifts within a run by more than the differences measured
+    timings, reset_runs = defaultdict(list), []
+    for _ in range(args.repeats):
+        for (m, n_rays, through), env in envs.items():
+            for policy in ("random", "planner"):
+                timings[(m, n_rays, policy, through)].append(steps_per_second(env, policy, args.steps, args.seed))
+        reset_runs.append({m: reset_cost(m, 2000) for m in args.pursuers})
+    results = []
+    for (m, n_rays, policy, through), runs in timings.items():
+        us = statistics.median(r["us_per_step"] for r in runs)
+        results.append({"arena": args.arena, "pursuers": m, "n_rays": n_rays, "policy": policy, "through": through,
+                        "steps_per_s": round(1e6 / us, 1), "us_per_step": us,
+                        "us_per_step_repeats": [r["us_per_step"] for r in runs], "episodes": runs[0]["episodes"],
+                        "rays_cast_per_step": runs[0]["rays_cast_per_step"]})
     by_key = {(r["pursuers"], r["n_rays"], r["policy"], r["through"]): r["us_per_step"] for r in results}
+
+    def per_repeat(numerator, denominator) -> float:
+        return round(statistics.median(numerator(i) / denominator(i) for i in range(args.repeats)), 3)
+
+    def step_us(key):
+        return lambda i: timings[key][i]["us_per_step"]
+
     scaling = {}
     if 10 in args.pursuers and 50 in args.pursuers:
         for n_rays in args.rays:
             for policy in ("random", "planner"):
-                scaling[f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"] = round(
-                    by_key[(50, n_rays, policy, "gymnasium.make")] / by_key[(10, n_rays, policy, "gymnasium.make")], 3)
-    resets = [reset_cost(m, 2000) for m in args.pursuers]
+                scaling[f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"] = per_repeat(
+                    step_us((50, n_rays, policy, "gymnasium.make")), step_us((10, n_rays, policy, "gymnasium.make")))
+    resets = [{"pursuers": m, **{key: statistics.median(run[m][key] for run in reset_runs)
+                                 for key in ("us_with_seed", "us_without_seed")}} for m in args.pursuers]
+    reset_in_steps = {}
+    if 30 in args.pursuers:
+        for label in ("with_seed", "without_seed"):
+            reset_in_steps[label] = per_repeat(lambda i, label=label: reset_runs[i][30][f"us_{label}"],
+                                               step_us((30, args.rays[0], "random", "bare env")))
     report = {
         "machine": machine(),
         "first_step_s (compile or load the kernels)": first_step_s,
@@ -193,14 +221,15 @@ def main() -> None:
         "scaling": scaling,
         "breakdown": [breakdown(m, min(args.steps, 10000), args.seed) for m in args.pursuers],
         "reset": resets,
+        "reset_in_steps_30_pursuers": reset_in_steps,
         "estimator": estimator_cost(20000, args.seed),
         "posggym_pursuit_evasion": posggym_figure(min(args.steps, 5000), args.seed),
     }
-    report["targets"] = targets(by_key, scaling, resets, args.rays[0])
+    report["targets"] = targets(by_key, scaling, reset_in_steps, args.rays[0])
     emit(report, args.out)
 
 
-def targets(by_key: dict, scaling: dict, resets: list[dict], n_rays: int) -> dict:
+def targets(by_key: dict, scaling: dict, reset_in_steps: dict, n_rays: int) -> dict:
     """Each target of the docstring: what this run measured, the target, and whether it is met."""
     out = {}
 
@@ -212,12 +241,8 @@ def targets(by_key: dict, scaling: dict, resets: list[dict], n_rays: int) -> dic
     for policy in ("random", "planner"):
         judge(f"step cost, 50 over 10 pursuers ({policy})",
               scaling.get(f"cost_50_over_10_pursuers[{policy},{n_rays} rays]"), 1.5, True)
-    step_us = by_key.get((30, n_rays, "random", "bare env"))
-    reset = next((r for r in resets if r["pursuers"] == 30), None)
-    if step_us and reset:
-        for label in ("with_seed", "without_seed"):
-            judge(f"reset in steps, 30 pursuers ({label.replace('_', ' ')})", round(reset[f"us_{label}"] / step_us, 2),
-                  2.0, True)
+    for label, measured in reset_in_steps.items():
+        judge(f"reset in steps, 30 pursuers ({label.replace('_', ' ')})", measured, 2.0, True)
     wrapped_us = by_key.get((30, n_rays, "random", "gymnasium.make"))
     judge("steps/s, 30 pursuers, random actions", wrapped_us and round(1e6 / wrapped_us), 20000, False)
     return out

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from cep.sim.arena import PRESETS, Arena, build_polygon, from_file
+from cep.sim.arena import PRESETS, Arena, build_polygon, from_file, uniform_in_box
 
 
 def test_presets_have_their_analytic_areas():
@@ -131,3 +131,14 @@ def test_a_thin_room_for_pursuers_is_sampled_without_endless_rejection():
 def test_a_centre_is_two_finite_numbers_named_center(center):
     with pytest.raises(ValueError, match=r"center=.*must be two finite numbers \[x, y\]"):
         build_polygon({"kind": "rectangle", "center": center})
+
+
+@pytest.mark.parametrize("size", [2, (1, 2), (37, 2)])
+def test_uniform_in_box_draws_exactly_what_numpys_uniform_draws(size):
+    """The reset's start states depend on it: the same generator state gives the same floats, bit for bit."""
+    low, high = np.array((-97.3, 12.125)), np.array((41.9, 180.0))
+    for seed in range(200):
+        expected = np.random.default_rng(seed).uniform(low, high, size=size)
+        rng = np.random.default_rng(seed)
+        np.testing.assert_array_equal(uniform_in_box(rng, low, high - low, size), expected)
+        assert rng.random() == np.random.default_rng(seed).uniform(size=np.size(expected) + 1)[-1]  # same draws used

@@ -313,8 +313,9 @@ class Arena:
 
 
 def uniform_in_box(rng: np.random.Generator, low: np.ndarray, span: np.ndarray, size) -> np.ndarray:
-    """``rng.uniform(low, low + span, size)``: its very draws and arithmetic (low + span * u, u from
-    ``rng.random``), without the broadcasting of array bounds that costs a reset ~5 us a call."""
+    """``rng.uniform(low, high, size)`` for ``span = high - low``: its very draws and arithmetic (low + span * u, u
+    from ``rng.random``; tests/test_arena.py holds them equal), without the broadcasting of array bounds that costs a
+    reset ~5 us a call."""
     return low + span * rng.random(size)
 
 

@@ -262,6 +262,7 @@ class Arena:
     def __post_init__(self):
         self._boundary = Boundary(self.edges)
         self._start_box = np.array(self.start.bounds, dtype=np.float64)  # x0, y0, x1, y1
+        self._start_span = self._start_box[2:] - self._start_box[:2]
 
     @classmethod
     def build(cls, spec: Any, start_center: Sequence[float] = (0.0, 0.0), start_size: float = 20.0) -> "Arena":
@@ -309,7 +310,7 @@ class Arena:
         return found
 
     def sample_evader_position(self, rng: np.random.Generator) -> np.ndarray:
-        return uniform_in_box(rng, self._start_box[:2], self._start_box[2:] - self._start_box[:2], 2)
+        return uniform_in_box(rng, self._start_box[:2], self._start_span, 2)
 
 
 def uniform_in_box(rng: np.random.Generator, low: np.ndarray, span: np.ndarray, size) -> np.ndarray:

@@ -64,15 +64,15 @@ def rollout_model(params: RewardParams, boundary: Boundary, capture_cost: float)
                         float(capture_cost), boundary.a, boundary.e, boundary.inv_ee)
 
 
+_SCALARS = RolloutModel._fields.index("edge_starts")  # its scalar fields, t_max to capture_cost, come first
+
+
 @lru_cache(maxsize=256)
 def rollout_arrays(params: RewardParams, boundary: Boundary, capture_cost: float) -> tuple:
     """:func:`rollout_model` as a compiled entry point takes it: its scalars (field order) in one array, then the
     boundary's three edge arrays."""
     model = rollout_model(params, boundary, capture_cost)
     return np.array(model[:_SCALARS], dtype=np.float64), model.edge_starts, model.edge_vectors, model.inv_edge_sq
-
-
-_SCALARS = 9  # RolloutModel's scalar fields, t_max to capture_cost
 
 
 @njit(cache=True, inline="always")
@@ -191,8 +191,8 @@ def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_dist
 # other planners' branches
 @njit(cache=True, inline="always")
 def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
-    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given. NOISY's params: the probability of a uniform action, the seed, the base
-    planner's kind, then the base planner's params."""
+    """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given. NOISY's params:
+    the probability of a uniform action, the seed, the base planner's kind, then the base planner's params."""
     if kind == POTENTIAL_FIELD:
         return direction(evader, pursuers, boundary_point, params[0], params[1])
     if kind == NOISY:

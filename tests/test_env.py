@@ -341,7 +341,8 @@ def test_pursuers_stay_inside_spiky_arenas_and_bounce_only_on_walls(make_env):
                 steps += len(p1)
                 # a patrolling pursuer that changed heading must have been within reach of a wall
                 patrol = ~chasing & (np.hypot(*v0.T) > 0)
-                turned = patrol & (np.abs(np.cross(v0, v1)) > 1e-6 * np.hypot(*v0.T) * np.hypot(*v1.T))
+                cross = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]  # 2-D cross (np.cross of 2-D: deprecated)
+                turned = patrol & (np.abs(cross) > 1e-6 * np.hypot(*v0.T) * np.hypot(*v1.T))
                 for i in np.flatnonzero(turned):
                     reach = inner.pursuer_radius + np.hypot(*v0[i]) * inner.dt
                     near = min(abs(inner.boundary.nearest(p)[0]) for p in (p0[i], p1[i]))

@@ -69,6 +69,26 @@ def test_the_learned_strategy_commands_each_pursuer_within_its_limit(learned, ma
         LearnedPursuit("/nowhere")
 
 
+def test_the_learned_strategy_commands_exactly_what_ppo_predict_gives(learned, make_env, monkeypatch):
+    import pickle
+
+    from cep.agents import learned_pursuit
+    from cep.agents.learned_pursuit import LearnedPursuit
+
+    strategy = LearnedPursuit(str(learned[0]))
+    seen = []
+    real = learned_pursuit.pursuer_observations
+    monkeypatch.setattr(learned_pursuit, "pursuer_observations", lambda *a: seen.append(real(*a)) or seen[-1])
+    env = make_env(n_pursuers=6, pursuit=strategy).unwrapped
+    env.reset(seed=5)
+    for _ in range(30):
+        env.step(np.array([1.0, 0.3], np.float32))
+    assert len(seen) == 30
+    for obs in seen:
+        assert np.array_equal(strategy._actions(obs), strategy.policy.predict(obs, deterministic=True)[0])
+    assert strategy._model is not None and pickle.loads(pickle.dumps(strategy))._model is None
+
+
 @pytest.mark.parametrize("override, key", [
     ("pursuers=0", "pursuers"), ("learn.batch_size=100000", "learn.batch_size"), ("learn.gamma=2", "learn.gamma"),
     ("agent.sac.gamma=0.5", "agent.sac.gamma"), ("learn.net_arch=[0]", "learn.net_arch"),

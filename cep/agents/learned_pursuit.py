@@ -15,10 +15,12 @@ from cep.sim.parallel import pursuer_observations
 
 
 @functools.lru_cache(maxsize=4)
-def _load(path: str, *version) -> object:
+def _load(path: str, *version: int) -> object:
     from stable_baselines3 import PPO
 
-    return PPO.load(path, device="cpu")
+    model = PPO.load(path, device="cpu")
+    model.policy.set_training_mode(False)  # as PPO.predict sets it on every call
+    return model
 
 
 class LearnedPursuit:
@@ -33,22 +35,38 @@ class LearnedPursuit:
             raise ValueError(f"model={model}: neither a run folder of cep.train_pursuers nor its model.zip")
         self.pursuer_rays, self.name = int(pursuer_rays), name
         self._directions = ray_directions(self.pursuer_rays)
+        self._model = None
 
     def __deepcopy__(self, memo):  # the env keeps its own copy of a strategy: the policy is only read, so shared
         return self
 
+    def __getstate__(self) -> dict:  # pickled (to a worker process): the file, not the loaded policy
+        return {**self.__dict__, "_model": None}
+
     @property
     def policy(self):
-        return _load(str(self.zip.resolve()), *file_version(self.zip))
+        return _load(*file_version(self.zip))
 
     def start(self, arena, n_pursuers: int) -> None:
-        pass
+        self._model = self.policy  # looked up once an episode: a file's version costs a stat and a path resolve
+
+    def _actions(self, obs: np.ndarray) -> np.ndarray:
+        """What ``PPO.predict(obs, deterministic=True)`` returns, through the same layers without its per-call
+        checks and mode switches (~0.3 ms a step): the actor's mean, clipped to the action space."""
+        import torch
+
+        model = self.policy if self._model is None else self._model
+        policy = model.policy
+        with torch.no_grad():
+            features = policy.extract_features(torch.as_tensor(obs), policy.pi_features_extractor)
+            mean = policy.action_net(policy.mlp_extractor.forward_actor(features))
+        return np.clip(mean.numpy(), model.action_space.low, model.action_space.high)
 
     def commands(self, s) -> tuple[np.ndarray, np.ndarray]:
         m = len(s.positions)
         obs = pursuer_observations(s.positions, s.velocities, s.sensing_radii, s.evader_position, s.pursuer_radius,
                                    s.chase_speed, self._directions, s.boundary.a, s.boundary.e,
                                    s.max_boundary_distance, float(s.t), float(s.t_max), np.arange(m))
-        actions = self.policy.predict(obs, deterministic=True)[0] if m else np.zeros((0, 2))
+        actions = self._actions(obs) if m else np.zeros((0, 2))
         norm = np.maximum(np.hypot(actions[:, 0], actions[:, 1]), 1.0)
         return actions / norm[:, None] * s.chase_speed, s.sees()

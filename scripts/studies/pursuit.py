@@ -119,8 +119,8 @@ def report(args) -> dict:
             mean = round(sum(found) / len(found), 1) if found else None
             entry[strategy] = {"escape": escapes, "mean": mean, "vs_pfm": counts if label != "pfm" else None,
                                "worst_cell": worst}
-            cells.append("-" if mean is None else f"{mean:g}" + ("" if label == "pfm" else
-                                                                 f" ({counts['above']}-{counts['tied']}-{counts['below']})"))
+            versus = "" if label == "pfm" else f" ({counts['above']}-{counts['tied']}-{counts['below']})"
+            cells.append("-" if mean is None else f"{mean:g}{versus}")
         summary["evaders"].append(entry)
         table.append([label, trained_against, len(members), *cells])
     lines = ["# Evaders against each pursuit strategy", "",
@@ -132,6 +132,9 @@ def report(args) -> dict:
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "pursuit.md").write_text("\n".join(lines) + "\n")
     (args.out / "pursuit.json").write_text(json.dumps(summary, indent=2) + "\n")
+    record = args.work / "pursuers" / "metrics.json"
+    if "learned" in strategies and record.is_file():  # the learned pursuers' training and evaluation record
+        (args.out / "learned_pursuers.json").write_text(record.read_text())
     return summary
 
 

@@ -53,3 +53,18 @@ def test_a_mean_needs_every_cell_and_a_seed_without_a_value_keeps_its_place():
 def test_verdicts_are_counted_per_kind():
     rows = [{"vs_pfm": "above"}, {"vs_pfm": "tied"}, {"vs_pfm": "above"}, {}]
     assert verdict_counts(rows, "pfm") == {"above": 2, "tied": 1, "below": 0}
+
+
+def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_path):
+    from types import SimpleNamespace
+
+    import pursuit
+
+    def trained(strategy_seeds=None):
+        args = SimpleNamespace(seeds=[0, 1, 2], strategies=["paper", "intercept"], reuse=None, work=tmp_path,
+                               strategy_seeds=strategy_seeds)
+        return sorted({(e["label"], e["seed"]) for e in pursuit.evaders(args) if e["trained_against"] == "intercept"})
+
+    assert trained() == [("iac", 0), ("sr2l", 0), ("sr2l_actor", 0)]  # by default the first of --seeds
+    assert trained(strategy_seeds=[0, 2]) == [("iac", 0), ("iac", 2), ("sr2l", 0), ("sr2l", 2), ("sr2l_actor", 0),
+                                              ("sr2l_actor", 2)]

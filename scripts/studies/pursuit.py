@@ -2,15 +2,16 @@
 writes results/pursuers/.
 
     python scripts/studies/pursuit.py                      # hours on 2 cores, resumable
+    python scripts/studies/pursuit.py --strategy-seeds 0 1 2   # the evaders trained against each strategy on 3 seeds
     python scripts/studies/pursuit.py --seeds 0 --strategies intercept --episodes 20 --train-override \\
         train.episodes=10 --pursuer-override learn.timesteps=2000 --work outputs/pursuit_try --out outputs/pursuit_try
 
 The evaders: PFM alone; SR2L deployed, its actor alone and IAC trained on the paper's pursuers (the reproduction's
-runs, ``--seeds``); and SR2L and IAC trained against each other strategy (``pursuit=<name>``, seed
-``--seeds[0]``). The learned pursuers: ``python -m cep.train_pursuers`` (one PPO policy shared by every pursuer,
-trained against PFM in the default cell). Every evader plays every strategy on the same test-bank episodes of the
-default cell and the five V' = R' = 1 cells (1000 a cell), and is paired with PFM against the same strategy
-(McNemar).
+runs, ``--seeds``); and SR2L and IAC trained against each other strategy (``pursuit=<name>``, seeds
+``--strategy-seeds``, by default the first of ``--seeds``). The learned pursuers: ``python -m cep.train_pursuers``
+(one PPO policy shared by every pursuer, trained against PFM in the default cell). Every evader plays every strategy
+on the same test-bank episodes of the default cell and the five V' = R' = 1 cells (1000 a cell), and is paired with
+PFM against the same strategy (McNemar).
 """
 
 from __future__ import annotations
@@ -32,11 +33,17 @@ def pursuit_overrides(args, strategy: str) -> list[str]:
     return [f"pursuit={strategy}", *([f"pursuit.model={args.work / 'pursuers'}"] if strategy == "learned" else [])]
 
 
+def strategy_seeds(args) -> list[int]:
+    """The training seeds of the evaders trained against another strategy: ``--strategy-seeds``, else the first of
+    ``--seeds`` (each seed is 8 more trainings and 120 more evaluations)."""
+    return args.strategy_seeds if args.strategy_seeds else args.seeds[:1]
+
+
 def evaders(args) -> list[dict]:
     """Each evader: its label, what it was trained against, seed, the overrides that choose it, the run it needs."""
     found = [{"label": "pfm", "trained_against": "-", "seed": None, "chosen": ["agent=planner"], "run": None}]
     for trained_against in ["paper", *[s for s in args.strategies if s != "paper"]]:
-        seeds = args.seeds if trained_against == "paper" else args.seeds[:1]
+        seeds = args.seeds if trained_against == "paper" else strategy_seeds(args)
         for seed in seeds:
             for agent in ("sr2l", "iac"):
                 run_dir = (args.reuse / "runs" / f"{agent}_seed{seed}" if trained_against == "paper" and args.reuse
@@ -142,6 +149,9 @@ def main(argv=None) -> None:
     parser = study_arguments(__doc__, "pursuit", "pursuers",
                              "the reproduction's work folder: its SR2L and IAC runs and their Table 1 sweeps")
     parser.add_argument("--strategies", nargs="+", default=STRATEGIES, choices=STRATEGIES)
+    parser.add_argument("--strategy-seeds", type=int, nargs="+", default=None,
+                        help="training seeds of the evaders trained against another strategy (default: the first of "
+                             "--seeds)")
     parser.add_argument("--pursuer-override", nargs="*", default=[], metavar="KEY=VALUE",
                         help="overrides for cep.train_pursuers, e.g. learn.timesteps=2000")
     run_study(parser.parse_args(argv), plan, report, "pursuit.md")

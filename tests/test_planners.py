@@ -153,7 +153,6 @@ def test_a_planner_without_a_kernel_is_compared_through_python_with_the_same_num
                 break
 
 
-
 class Counting(PythonOnly):
     calls = 0
 
@@ -175,6 +174,7 @@ def test_a_rollout_asks_the_planner_once_per_predicted_step_after_the_first_and_
     assert planner.calls == 1 + 2 * (horizon - 1)
     assert c.planner_action is out
     np.testing.assert_array_equal(out, PotentialField().action(env.sensed))
+
 
 @pytest.mark.parametrize("planner", [PotentialField(), StraightToBoundary(), HeadingSearch(headings=8, steps=3),
                                      Noisy(PotentialField(), p=0.5, seed=3)], ids=lambda p: p.name)

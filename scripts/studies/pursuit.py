@@ -35,7 +35,7 @@ def pursuit_overrides(args, strategy: str) -> list[str]:
 
 def strategy_seeds(args) -> list[int]:
     """The training seeds of the evaders trained against another strategy: ``--strategy-seeds``, else the first of
-    ``--seeds`` (each seed is 8 more trainings and 120 more evaluations)."""
+    ``--seeds`` (with every strategy, each seed is 8 more trainings and 360 more cells to evaluate)."""
     return args.strategy_seeds if args.strategy_seeds else args.seeds[:1]
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cep.sim.arena import Arena
-from cep.sim.geometry import Boundary, clear_of_boundary, ray_directions
+from cep.sim.geometry import Boundary, keep_clear_points, ray_directions
 
 SLIT = [(-100, -100), (100, -100), (100, 100), (0.25, 100), (0.25, 40), (-0.25, 40), (-0.25, 100), (-100, 100)]
 
@@ -67,8 +67,18 @@ def test_path_leaves_by_hand():
 
 def test_clearance_of_points_by_hand():
     b = Boundary(Arena.build("l_shape").edges)
+    start_box = np.array([-10.0, -10.0, 10.0, 10.0])
     points = np.array([[0.0, 0.0], [99.5, 0.0], [98.0, 0.0], [30.0, 30.0], [5.0, 5.0], [19.5, 25.0], [18.0, 25.0]])
-    keep = clear_of_boundary(points, b.a, b.e, b.inv_ee, 1.0, np.array([-10.0, -10.0, 10.0, 10.0]))
     # the start box, 0.5 m from the east wall, 2 m from it, in the notch (outside), in the start box again,
-    # 0.5 m from the notch's wall x = 20, 2 m from it
-    assert keep.tolist() == [False, False, True, False, False, False, True]
+    # 0.5 m from the notch's wall x = 20, 2 m from it: the third and the last are kept, in order
+    out = np.full((3, 2), np.nan)
+    count = keep_clear_points(points, np.zeros(2), np.ones(2), b.a, b.e, b.inv_ee, 1.0, start_box, out, 0)
+    assert count == 2 and out[:2].tolist() == [[98.0, 0.0], [18.0, 25.0]]
+    # on from the rows filled, and no further than ``out`` holds
+    assert keep_clear_points(points, np.zeros(2), np.ones(2), b.a, b.e, b.inv_ee, 1.0, start_box, out, 2) == 3
+    assert out.tolist() == [[98.0, 0.0], [18.0, 25.0], [98.0, 0.0]]
+    # a draw u is the point low + span * u
+    one = np.empty((1, 2))
+    assert keep_clear_points(np.array([[0.5, 0.25]]), np.array([90.0, -10.0]), np.array([16.0, 8.0]), b.a, b.e,
+                             b.inv_ee, 1.0, start_box, one, 0) == 1
+    assert one.tolist() == [[98.0, -8.0]]

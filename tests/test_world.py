@@ -67,6 +67,31 @@ def test_placing_drops_the_contacts_of_the_last_episode():
     np.testing.assert_array_equal(_trajectory(reused), fresh)
 
 
+def _after_contacts(start, velocity, clear_of_walls):
+    """A world that ended its last episode pressed against the east wall (contacts cached), placed at ``start``."""
+    world = world_with([[98.9, 5.0]], [[10.0, 0.0]])
+    for _ in range(3):
+        world.step(np.array([[10.0, 0.0]]), np.zeros(2))
+    world.place(np.array(start), np.array(velocity), np.zeros(2), 10.0, clear_of_walls=clear_of_walls)
+    return world
+
+
+def test_the_one_step_placement_plays_what_the_parked_placement_plays():
+    # a start clear of the walls that meets the east wall in its first substep
+    start, velocity = [[98.8, 0.0]], [[10.0, 3.0]]
+    np.testing.assert_array_equal(_trajectory(_after_contacts(start, velocity, clear_of_walls=True)),
+                                  _trajectory(_after_contacts(start, velocity, clear_of_walls=False)))
+
+
+def test_a_start_touching_a_wall_meets_no_contact_of_the_last_episode():
+    start, velocity = [[99.5, 5.0]], [[10.0, -3.0]]  # its body overlaps the east wall by half a radius
+    fresh = World(Arena.build("rect200").edges, 1, 1.0, 0.1)
+    fresh.place(np.array(start), np.array(velocity), np.zeros(2), 10.0, clear_of_walls=False)
+    expected = _trajectory(fresh)
+    assert expected[0, 0, 2] < 0  # deflected off the wall at once
+    np.testing.assert_array_equal(_trajectory(_after_contacts(start, velocity, clear_of_walls=False)), expected)
+
+
 @pytest.mark.parametrize("corner, heading", [((20.0, 20.0), math.radians(45)), ((20.0, 20.0), math.radians(30))])
 def test_a_reflex_corner_is_not_cut(corner, heading):
     # pursuers aimed at the L's reflex corner from inside, at 15 m/s: their centres never enter the notch

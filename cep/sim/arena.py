@@ -20,7 +20,7 @@ from shapely.geometry import Polygon, box, shape
 from shapely.validation import explain_validity
 
 from cep.sim import checks
-from cep.sim.geometry import Boundary, clear_of_boundary
+from cep.sim.geometry import Boundary, keep_clear_points
 
 #: the most vertices (edges) an arena may have, whatever its kind: every edge is a pymunk segment and every
 #: boundary ray and nearest-point query tests every edge each step (~3.4 ms a step at 10,000 edges vs ~0.5 ms
@@ -286,13 +286,12 @@ class Arena:
         region, box_lo, box_span, sliver = self._region(clearance)
         if sliver:
             return _sample_in_triangles(rng, region, n)
-        boundary = self._boundary
-        out = np.empty((0, 2))
-        while len(out) < n:  # rejection sampling, compiled; the acceptance rate is the area ratio
-            batch = uniform_in_box(rng, box_lo, box_span, (max(2 * (n - len(out)), 16), 2))
-            keep = clear_of_boundary(batch, boundary.a, boundary.e, boundary.inv_ee, clearance, self._start_box)
-            out = batch[keep] if not len(out) else np.concatenate([out, batch[keep]])
-        return out[:n]
+        b = self._boundary
+        out, count = np.empty((n, 2)), 0
+        while count < n:  # rejection sampling, compiled; the acceptance rate is the area ratio
+            u = rng.random((max(2 * (n - count), 16), 2))  # uniform_in_box's draws: the point is box_lo + box_span * u
+            count = keep_clear_points(u, box_lo, box_span, b.a, b.e, b.inv_ee, clearance, self._start_box, out, count)
+        return out
 
     def _region(self, clearance: float) -> tuple[Polygon, np.ndarray, np.ndarray, bool]:
         """Where pursuers may start, its bounding box (corner and size) and whether it is a sliver of that box;

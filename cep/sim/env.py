@@ -12,7 +12,7 @@ from gymnasium import spaces
 from numba import njit
 
 from cep.sim import checks
-from cep.sim.arena import Arena
+from cep.sim.arena import Arena, uniform_in_box
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
 from cep.sim.pursuit import PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
@@ -174,6 +174,10 @@ class ConfinementEscapeEnv(gym.Env):
         self.evader_max_speed = float(evader_max_speed)
         self.pursuer_speed_range = (float(pursuer_min_speed), float(pursuer_max_speed))
         self.pursuer_sensing_range = (float(pursuer_sensing_radius_min), float(pursuer_sensing_radius))
+        # a reset's headings, patrol speeds and sensing radii, uniform in these (3, 1) columns' [low, low + span)
+        lows = np.array([0.0, self.pursuer_speed_range[0], self.pursuer_sensing_range[0]])
+        highs = np.array([2 * np.pi, self.pursuer_speed_range[1], self.pursuer_sensing_range[1]])
+        self._draw_low, self._draw_span = lows[:, None], (highs - lows)[:, None]
         self.evader_sensing_radius = float(evader_sensing_radius)
         self.dt, self.t_max = float(dt), int(t_max)
         self.capture_radius, self.pursuer_radius = float(capture_radius), float(pursuer_radius)
@@ -215,9 +219,7 @@ class ConfinementEscapeEnv(gym.Env):
         self.evader_heading = float(rng.uniform(0, 2 * np.pi))
         m = self.n_pursuers
         positions = self.arena.sample_pursuer_positions(rng, m, self.pursuer_radius) if m else np.zeros((0, 2))
-        headings = rng.uniform(0, 2 * np.pi, m)
-        speeds = rng.uniform(*self.pursuer_speed_range, m)
-        radii = rng.uniform(*self.pursuer_sensing_range, m)
+        headings, speeds, radii = uniform_in_box(rng, self._draw_low, self._draw_span, (3, m))  # 3 rng.uniform's draws
         if "evader" in options:
             evader = self._option_point("evader", options["evader"])
         if "pursuers" in options:
@@ -230,7 +232,8 @@ class ConfinementEscapeEnv(gym.Env):
         if m != self.world.n_pursuers:  # only a reset option changes the count: a world for it
             self.world = World(self.arena.edges, m, self.pursuer_radius, self.dt)
         fastest = max(self.pursuer_speed_range[1], float(speeds.max(initial=0.0)))
-        self.world.place(positions, velocities, evader, fastest)
+        # the env's draws keep every pursuer a radius clear of the walls; a reset option's positions may touch one
+        self.world.place(positions, velocities, evader, fastest, clear_of_walls="pursuers" not in options)
         self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
         if len(self._chasing) != m:
             self._size_pursuer_arrays(m)

@@ -133,16 +133,20 @@ def path_leaves(px, py, qx, qy, a, e, inv_ee):
 
 
 @njit(cache=True)
-def clear_of_boundary(points, a, e, inv_ee, clearance, excluded_box):
-    """(n,) bool: the points inside the polygon, at least ``clearance`` from its boundary, and outside the
-    closed box ``excluded_box`` = (x0, y0, x1, y1)."""
-    out = np.empty(points.shape[0], dtype=np.bool_)
+def keep_clear_points(u, low, span, a, e, inv_ee, clearance, excluded_box, out, count):
+    """Rejection sampling's keep step: of the points ``low + span * u`` (``u``: (k, 2) uniform draws in [0, 1)),
+    those inside the polygon, at least ``clearance`` from its boundary and outside the closed box ``excluded_box`` =
+    (x0, y0, x1, y1), in order, written into ``out`` from row ``count`` on until it is full. Returns the rows of
+    ``out`` filled."""
     x0, y0, x1, y1 = excluded_box[0], excluded_box[1], excluded_box[2], excluded_box[3]
-    for i in range(points.shape[0]):
-        px, py = points[i, 0], points[i, 1]
+    for i in range(u.shape[0]):
+        if count == out.shape[0]:
+            break
+        px, py = low[0] + span[0] * u[i, 0], low[1] + span[1] * u[i, 1]
         if x0 <= px <= x1 and y0 <= py <= y1:
-            out[i] = False
             continue
         dist, _, _, inside = nearest_point(px, py, a, e, inv_ee)
-        out[i] = inside and dist >= clearance
-    return out
+        if inside and dist >= clearance:
+            out[count, 0], out[count, 1] = px, py
+            count += 1
+    return count

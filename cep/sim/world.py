@@ -10,8 +10,8 @@ with slits, spikes and reflex corners, at any speed. Pursuers pass through each 
 gives no collision between them).
 
 One ``World`` serves every episode of an env with the same pursuer count: :meth:`World.place`
-moves the bodies to a new start in one batch call and first drops the contact state pymunk
-caches between steps, so an episode never depends on the one before it.
+moves the bodies to a new start in one batch call and drops the contact state pymunk caches
+between steps, so an episode never depends on the one before it.
 """
 
 from __future__ import annotations
@@ -137,12 +137,15 @@ class World:
         self._write_buffer.set_float_buf(self._velocities)
         self._write_velocities = _BodyBatch(space, pbatch.BodyFields.VELOCITY, self._write_buffer, 2)
         self._read_state = _BodyBatch(space, _PLACE, self._read_buffer, 4)
-        self._placement = np.zeros((len(ids), 4))  # x, y, vx, vy in pymunk's body order
+        self._parked = np.column_stack([_PARKED + 10.0 * np.arange(len(ids)), np.full(len(ids), _PARKED),
+                                        np.zeros(len(ids)), np.zeros(len(ids))])
+        # x, y, vx, vy in pymunk's body order. The walls' static body is parked from the first placement on and
+        # never moves again (its shapes keep the geometry they were added with): its position enters pymunk's
+        # contact arithmetic (~1e-12 m), and the episodes pinned in tests/test_episode_digests.py were made so.
+        self._placement = self._parked.copy()
         self._place_buffer = pbatch.Buffer()
         self._place_buffer.set_float_buf(self._placement)
         self._place = _BodyBatch(space, _PLACE, self._place_buffer, 4)
-        self._parked = np.column_stack([_PARKED + 10.0 * np.arange(len(ids)), np.full(len(ids), _PARKED),
-                                        np.zeros(len(ids)), np.zeros(len(ids))])
 
     def _body_ids(self) -> list[int]:
         buf = pbatch.Buffer()
@@ -150,29 +153,41 @@ class World:
         return list(memoryview(buf.int_buf()).cast("P"))
 
     def place(self, pursuer_positions: np.ndarray, pursuer_velocities: np.ndarray, evader_position: np.ndarray,
-              max_pursuer_speed: float) -> None:
+              max_pursuer_speed: float, clear_of_walls: bool = True) -> None:
         """Start an episode: every body at its start, the cached contacts of the last episode dropped, and
-        the substeps sized for this episode's fastest pursuer."""
+        the substeps sized for this episode's fastest pursuer.
+
+        pymunk warm-starts a contact from the impulses it cached, which would carry one episode into the next.
+        ``clear_of_walls``: no pursuer starts touching a wall (the env's own draws keep them a radius clear). Then
+        one tiny space step at the starts, with pymunk's collision persistence 0, both drops every cached contact
+        and indexes the starts. Otherwise (a reset option's start may touch a wall) every body is first parked far
+        from the walls for a tiny step of its own that drops the cache, and the starts' step keeps the contacts it
+        finds: with persistence 0 pymunk would drop a contact in the very step that found it.
+        """
         self.substeps = substeps_needed(max_pursuer_speed, self.dt, self.pursuer_radius)
         self._sub_dt = self.dt / self.substeps
-        # 1. Park every body, at rest, far from the walls and drop every cached arbiter in one tiny step:
-        #    pymunk warm-starts a contact from its cached impulses, which would carry one episode into the next.
-        self._placement[:] = self._parked
-        self._place.write()
-        persistence = _cp.cpSpaceGetCollisionPersistence(self._cp_space)
-        _cp.cpSpaceSetCollisionPersistence(self._cp_space, 0)
-        _cp.cpSpaceStep(self._cp_space, 1e-9)  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do
-        _cp.cpSpaceSetCollisionPersistence(self._cp_space, persistence)
-        # 2. The start positions, still at rest, and one more tiny step: it moves nothing (v = 0) but brings the
-        #    spatial index up to date, so the first observation's LIDAR queries see every pursuer.
+        if not clear_of_walls:
+            self._placement[:] = self._parked
+            self._place.write()
+            self._tiny_step(persistence=0)
+        # The starts, at rest: the tiny step moves nothing (v = 0) but brings the spatial index up to date, so the
+        # first observation's LIDAR queries see every pursuer.
         self._placement[self._rows, 0:2] = pursuer_positions
         self._placement[self._evader_row, 0:2] = evader_position
         self._placement[:, 2:4] = 0.0
         self._place.write()
-        _cp.cpSpaceStep(self._cp_space, 1e-9)
-        # 3. The start velocities.
+        self._tiny_step(persistence=0 if clear_of_walls else None)
         self._placement[self._rows, 2:4] = pursuer_velocities
         self._place.write()
+
+    def _tiny_step(self, persistence: int | None) -> None:
+        """A space step of 1 ns, with pymunk's collision persistence set to ``persistence`` for it (0: the step ends
+        with no contact cached, not even one it found; None: as it is)."""
+        kept = _cp.cpSpaceGetCollisionPersistence(self._cp_space)
+        if persistence is not None:
+            _cp.cpSpaceSetCollisionPersistence(self._cp_space, persistence)
+        _cp.cpSpaceStep(self._cp_space, 1e-9)  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do
+        _cp.cpSpaceSetCollisionPersistence(self._cp_space, kept)
 
     def state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(pursuer positions (m, 2), pursuer velocities (m, 2), evader position (2,)), fresh arrays.

@@ -17,7 +17,7 @@ from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
 from cep.sim.pursuit import PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
 from cep.sim.reward import channel_observation, observation, outcome, regret, reward_value
-from cep.sim.sensors import cast_rays, candidate_rays
+from cep.sim.sensors import candidate_rays, cast_rays, ray_ends
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
 
@@ -203,7 +203,7 @@ class ConfinementEscapeEnv(gym.Env):
         n = self.n_rays
         self._ray_dirs = self.boundary.directions
         self._boundary_ranges, self._d_l, self._d_b = np.zeros(n), np.zeros(n), np.zeros(n)
-        self._cast_out = np.zeros(n, dtype=np.intp)
+        self._cast_out, self._ray_ends = np.zeros(n, dtype=np.intp), np.zeros((n, 2))
         self._size_pursuer_arrays(self.n_pursuers)
 
     # -- episode -----------------------------------------------------------------------------
@@ -308,12 +308,14 @@ class ConfinementEscapeEnv(gym.Env):
             self._ray_dirs = ray_directions(self.n_rays, self.evader_heading)
         d_b, nx, ny, n_sensed, n_cast, self._nearest_pursuer, finite = _sense(
             self._pursuer_pos, self._pursuer_vel, e, self._ray_dirs, b.a, b.e, b.inv_ee, self.evader_sensing_radius,
-            self.pursuer_radius, self._pursuer_dist, self._boundary_ranges, self._sensed_out, self._cast_out)
+            self.pursuer_radius, self._pursuer_dist, self._boundary_ranges, self._sensed_out, self._cast_out,
+            self._ray_ends)
         if not finite:  # pymunk propagates a NaN silently: stop at the first one
             raise RuntimeError("the physics produced a non-finite body state; the episode cannot continue")
         self._boundary_distance, self._nearest_boundary = d_b, np.array((nx, ny))
         self._sensed_idx = self._sensed_out[:n_sensed].copy()
-        self._lidar = cast_rays(self.world, e, self._ray_dirs, self.evader_sensing_radius, self._cast_out[:n_cast])
+        self._lidar = cast_rays(self.world, e, self._ray_ends[:n_cast], self.evader_sensing_radius,
+                                self._cast_out[:n_cast], self.n_rays)
         self.rays_cast = n_cast
         self._sensed = Sensed(self.t, e, self._pursuer_pos[self._sensed_idx], self._pursuer_vel[self._sensed_idx],
                               d_b, self._nearest_boundary, self.reward_params, self.boundary)
@@ -465,11 +467,11 @@ def _commands(action, evader_max_speed, positions, velocities, patrol_speeds, se
 
 @njit(cache=True)
 def _sense(pursuers, velocities, evader, directions, edge_starts, edge_vectors, inv_edge_sq, max_range,
-           pursuer_radius, distances, ranges, sensed, cast):
+           pursuer_radius, distances, ranges, sensed, cast, ends):
     """What the evader senses, in one compiled call, written into the given arrays: pursuer ``distances``,
-    boundary ``ranges`` along the rays, the indices of the pursuers within R_e (``sensed``) and of the LIDAR rays to
-    cast (``cast``). Returns (signed d_b, nearest boundary x, y, number sensed, number of rays to cast, nearest
-    pursuer distance, whether every body state is finite)."""
+    boundary ``ranges`` along the rays, the indices of the pursuers within R_e (``sensed``), of the LIDAR rays to
+    cast (``cast``) and their far ends (``ends``). Returns (signed d_b, nearest boundary x, y, number sensed, number
+    of rays to cast, nearest pursuer distance, whether every body state is finite)."""
     m = pursuers.shape[0]
     finite = math.isfinite(evader[0]) and math.isfinite(evader[1])
     offsets = np.empty((m, 2))
@@ -486,6 +488,7 @@ def _sense(pursuers, velocities, evader, directions, edge_starts, edge_vectors, 
     ray_ranges(evader[0], evader[1], directions, edge_starts, edge_vectors, ranges)
     rays = candidate_rays(directions, offsets, distances, max_range, pursuer_radius)
     cast[:rays.shape[0]] = rays
+    ray_ends(evader, directions, max_range, rays, ends)
     return dist if inside else -dist, nx, ny, n_sensed, rays.shape[0], nearest, finite
 
 

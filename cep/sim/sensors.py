@@ -37,6 +37,14 @@ def candidate_rays(directions, offsets, distances, max_range, radius):
     return np.flatnonzero(mask)
 
 
+@njit(cache=True)
+def ray_ends(origin, directions, max_range, cast, out):
+    """Writes into ``out[j]`` the far end ``origin + max_range * directions[cast[j]]`` of each ray to cast."""
+    for j in range(cast.shape[0]):
+        k = cast[j]
+        out[j, 0], out[j, 1] = origin[0] + max_range * directions[k, 0], origin[1] + max_range * directions[k, 1]
+
+
 def lidar_ranges(world: World, origin: np.ndarray, directions: np.ndarray, max_range: float,
                  offsets: np.ndarray, distances: np.ndarray, pursuer_radius: float) -> tuple[np.ndarray, int]:
     """z_i: range to the first pursuer along each ray, ``max_range`` where nothing is hit.
@@ -47,16 +55,18 @@ def lidar_ranges(world: World, origin: np.ndarray, directions: np.ndarray, max_r
     are cast (culling); the query itself is pymunk's, against pursuer shapes only.
     """
     cast = candidate_rays(directions, offsets, distances, float(max_range), float(pursuer_radius))
-    return cast_rays(world, origin, directions, max_range, cast), len(cast)
+    ends = np.empty((len(cast), 2))
+    ray_ends(origin, directions, float(max_range), cast, ends)
+    return cast_rays(world, origin, ends, max_range, cast, len(directions)), len(cast)
 
 
-def cast_rays(world: World, origin: np.ndarray, directions: np.ndarray, max_range: float,
-              cast: np.ndarray) -> np.ndarray:
-    """z_k for every ray: pymunk's segment query along the rays in ``cast``, ``max_range`` elsewhere."""
-    z = np.full(len(directions), float(max_range))
-    start = (float(origin[0]), float(origin[1]))
-    query = world.first_pursuer_hit
-    for k in cast:
-        z[k] = query(start, (start[0] + max_range * directions[k, 0], start[1] + max_range * directions[k, 1])) \
-            * max_range
+def cast_rays(world: World, origin: np.ndarray, ends: np.ndarray, max_range: float, cast: np.ndarray,
+              n_rays: int) -> np.ndarray:
+    """z_k for each of ``n_rays`` rays: pymunk's segment query from ``origin`` to ``ends[j]`` along ray ``cast[j]``,
+    ``max_range`` along the rays not cast."""
+    z = np.full(n_rays, float(max_range))
+    if len(cast):
+        start = (float(origin[0]), float(origin[1]))
+        for k, alpha in zip(cast.tolist(), world.first_pursuer_hits(start, ends.tolist())):
+            z[k] = alpha * max_range
     return z

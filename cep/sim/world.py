@@ -206,11 +206,13 @@ class World:
         for _ in range(self.substeps):  # Space.step's bookkeeping (adds, removes, callbacks) has nothing to do here
             _cp.cpSpaceStep(self._cp_space, self._sub_dt)
 
-    def first_pursuer_hit(self, start: tuple[float, float], end: tuple[float, float]) -> float:
-        """pymunk's segment query from ``start`` to ``end`` against pursuer shapes only: the fraction of the
-        segment before the first hit, 1.0 when nothing is hit (pymunk 7 queries would include sensors too)."""
-        hit = _cp.cpSpaceSegmentQueryFirst(self._cp_space, start, end, 0.0, self._query_filter, self._query_info)
-        return self._query_info.alpha if hit != _ffi.NULL else 1.0
+    def first_pursuer_hits(self, start: tuple[float, float], ends) -> list[float]:
+        """pymunk's segment query from ``start`` to each of ``ends`` ((x, y) pairs) against pursuer shapes only: the
+        fraction of each segment before its first hit, 1.0 where nothing is hit (pymunk 7 queries would include
+        sensors too). One C call a segment, its arguments bound once."""
+        query, space, query_filter, info, null = (_cp.cpSpaceSegmentQueryFirst, self._cp_space, self._query_filter,
+                                                  self._query_info, _ffi.NULL)
+        return [info.alpha if query(space, start, end, 0.0, query_filter, info) != null else 1.0 for end in ends]
 
 
 @njit(cache=True)

@@ -251,7 +251,8 @@ def test_a_run_config_is_read_once_per_file_version_and_each_caller_gets_its_own
 
 
 def test_an_older_run_without_a_scaffold_loads_whatever_scaffold_defaults_it_recorded(tmp_path, compose):
-    """An IAC run saved when the scaffold's defaults were others (beta 10 then) still loads: its scaffold did nothing."""
+    """An IAC run saved when the scaffold's defaults were others (beta 10 then) still loads: its scaffold did
+    nothing."""
     cfg = compose("agent=iac", "pursuers=12")
     save_run_config(cfg, tmp_path / "config.yaml")
     saved = OmegaConf.load(tmp_path / "config.yaml")

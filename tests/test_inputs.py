@@ -334,7 +334,8 @@ def test_evaluating_a_model_with_an_env_value_exits_2_with_one_line(tmp_path, sm
 
 @pytest.mark.slow
 @pytest.mark.parametrize("entry, words", [
-    ("cep.train", ["agent: iac, planner, sr2l", "pursuers=30", "resume=<run folder>", "python -m cep.train debug=smoke"]),
+    ("cep.train", ["agent: iac, planner, sr2l", "pursuers=30", "resume=<run folder>",
+                   "python -m cep.train debug=smoke"]),
     ("cep.evaluate", ["ratios: v15_r15", "model=<run folder or model.zip>", "eval.seed=1000000",
                       "python -m cep.evaluate agent=planner"]),
 ])

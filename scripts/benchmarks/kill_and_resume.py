@@ -2,8 +2,8 @@
 alone; prints JSON.
 
     python scripts/benchmarks/kill_and_resume.py --out outputs/kill_test                     # the default run, 5 kills
-    python scripts/benchmarks/kill_and_resume.py --out outputs/kill_actor -- experiment=study/actor_alone train.episodes=40 \
-        train.distil_episodes=60
+    python scripts/benchmarks/kill_and_resume.py --out outputs/kill_actor -- experiment=study/actor_alone \
+        train.episodes=40 train.distil_episodes=60
 
 The run is ``python -m cep.train <overrides>`` into ``<out>/whole`` (uninterrupted) and ``<out>/killed``. The kills
 of the second come from its own log (``train.log``): one before its first checkpoint (the run starts again from its

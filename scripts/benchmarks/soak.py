@@ -1,6 +1,6 @@
 """Soak the simulator: many planner episodes in one process, and the resident memory along the way; prints JSON.
 
-    python scripts/benchmarks/soak.py                       # 100,000 episodes, rect200, 30 pursuers (~10 min on 2 cores)
+    python scripts/benchmarks/soak.py                # 100,000 episodes, rect200, 30 pursuers (~10 min on 2 cores)
     python scripts/benchmarks/soak.py --episodes 5000 --every 500
 
 Issue 9's target: after 100,000 episodes the RSS is within 10 MB of its value after the first 2,000.

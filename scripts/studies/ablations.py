@@ -1,6 +1,6 @@
 """Run SR2L's named ablations (conf/experiment/ablation/*.yaml, one knob each) beside the default; tabulate them.
 
-    python scripts/studies/ablations.py                       # 100 training episodes each, seed 0, 1000-episode evaluations
+    python scripts/studies/ablations.py           # 100 training episodes each, seed 0, 1000-episode evaluations
     python scripts/studies/ablations.py --seeds 0 1 2 --out outputs/ablations --policy actor
 
 Each run is a ``cep.train`` job of one Hydra multirun (joblib); re-running skips finished runs.

@@ -45,7 +45,8 @@ def evaluate_cells(policies: list[str] | None, model: list[str], cells: list[str
         call([sys.executable, "-m", "cep.evaluate", "-m", *model,
               *(["eval.policy=" + ",".join(policies)] if policies else []),
               f"speed_ratio={v}", f"sensing_ratio={r}", f"pursuers={m}", f"eval.episodes={episodes}",
-              f"hydra.sweep.dir={out}", f"hydra.sweep.subdir={prefix}V${{speed_ratio}}_R${{sensing_ratio}}_m${{pursuers}}"],
+              f"hydra.sweep.dir={out}",
+              f"hydra.sweep.subdir={prefix}V${{speed_ratio}}_R${{sensing_ratio}}_m${{pursuers}}"],
              out / "evaluate.log")
 
 
@@ -66,7 +67,8 @@ def summarise(args, variants: dict[str, list[str]]) -> list[dict]:
              "cells": {c: pfm[key]["escape_pct"] for c, key in cell_keys(args.cells) if key in pfm},
              "reward_per_step": {c: pfm[key]["reward_per_step"] for c, key in cell_keys(args.cells) if key in pfm}}]
     for label, overrides in variants.items():
-        runs = [args.out / f"{label}_seed{s}" for s in args.seeds if (args.out / f"{label}_seed{s}" / "metrics.json").is_file()]
+        runs = [args.out / f"{label}_seed{s}" for s in args.seeds
+                if (args.out / f"{label}_seed{s}" / "metrics.json").is_file()]
         trains = [json.loads((run / "metrics.json").read_text())["train"] for run in runs]
         results = [r for run in runs for r in collect_results(run / "screen")]
         for policy, recorded in (("actor", "sr2l_actor"), ("deployed", "sr2l")):  # as evaluation.json names them
@@ -79,7 +81,8 @@ def summarise(args, variants: dict[str, list[str]]) -> list[dict]:
                     cells[c + " range"] = [min(escapes), max(escapes)]
                     rewards[c] = round(sum(f["reward_per_step"] for f in found) / len(found), 4)
             rows.append({"variant": label, "policy": policy, "overrides": " ".join(overrides), "seeds": len(runs),
-                         "cells": cells, "reward_per_step": rewards, "train_wall_s": mean([t["wall_s"] for t in trains]),
+                         "cells": cells, "reward_per_step": rewards,
+                         "train_wall_s": mean([t["wall_s"] for t in trains]),
                          "env_steps": mean([t["num_timesteps"] for t in trains]),
                          "steps_per_s": mean([t["steps_per_s"] for t in trains]),
                          "counterfactual_us_per_step": mean([t.get("counterfactual_us_per_step") for t in trains])})
@@ -98,7 +101,8 @@ def cell_keys(cells: list[str]):
 
 
 def table(rows: list[dict], args) -> list[str]:
-    header = ["variant", "policy", "seeds", *args.cells, "mean", f"reward/step {args.reward_cell}", "train wall s", "env steps", "steps/s",
+    header = ["variant", "policy", "seeds", *args.cells, "mean", f"reward/step {args.reward_cell}", "train wall s",
+              "env steps", "steps/s",
               "counterfactuals us/step", "overrides"]
     body = []
     for row in rows:

@@ -14,6 +14,10 @@ resets are timed ``--repeats`` times over, each figure the median of its repeats
 - the cost of a step from 10 to 50 pursuers <= 1.5x, with random actions and with the planner (72 rays);
 - a reset <= 2 steps' cost at 30 pursuers, with a seed and without;
 - >= 20,000 steps/s at 30 pursuers, 72 rays, random actions, through gymnasium.make (on a quiet core).
+
+``scaling_floor`` is the first ratio if nothing but pymunk's parts of the step grew from 10 to 50 pursuers (its
+space step with the velocities' batch write, and the LIDAR's segment queries, from ``breakdown``) on top of the bare
+env's step at 10: what the simulator's specification (pymunk bodies, pymunk queries) costs by itself.
 """
 
 from __future__ import annotations
@@ -225,8 +229,24 @@ def main() -> None:
         "estimator": estimator_cost(20000, args.seed),
         "posggym_pursuit_evasion": posggym_figure(min(args.steps, 5000), args.seed),
     }
+    report["scaling_floor"] = scaling_floor(report["breakdown"], by_key)
     report["targets"] = targets(by_key, scaling, reset_in_steps, args.rays[0])
     emit(report, args.out)
+
+
+PYMUNK_PARTS = ("pymunk: batch set + space steps", "pymunk: LIDAR segment queries")
+
+
+def scaling_floor(breakdown_rows: list[dict], by_key: dict) -> dict | None:
+    """The step's cost at 50 over 10 pursuers (random actions, 72 rays) if only pymunk's parts grew."""
+    parts = {row["pursuers"]: row["parts_us"] for row in breakdown_rows}
+    base = by_key.get((10, 72, "random", "bare env"))
+    if 10 not in parts or 50 not in parts or base is None:
+        return None
+    grown = {name: round(parts[50][name] - parts[10][name], 2) for name in PYMUNK_PARTS}
+    return {"cost_50_over_10_pursuers if only pymunk's parts grew [random, 72 rays]":
+            round((base + sum(grown.values())) / base, 3),
+            "bare step at 10 pursuers, us": base, "growth of pymunk's parts, us": grown}
 
 
 def targets(by_key: dict, scaling: dict, reset_in_steps: dict, n_rays: int) -> dict:

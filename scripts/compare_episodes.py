@@ -65,14 +65,6 @@ def digest(case: dict, episodes: int) -> dict:
     return {"sha256": h.hexdigest(), "steps": steps}
 
 
-def commit_of(checkout: Path) -> str:
-    """The checkout's commit, ``+edits`` where its cep/ differs from it."""
-    head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=checkout, capture_output=True, text=True).stdout.strip()
-    edits = subprocess.run(["git", "status", "--porcelain", "--", "cep"], cwd=checkout, capture_output=True,
-                           text=True).stdout.strip()
-    return (head or "unknown") + ("+edits" if edits else "")
-
-
 def digests_in(checkout: Path, episodes: int) -> list[dict]:
     """Every case's digest, played by ``checkout``'s code in a process of its own."""
     python = checkout / ".venv" / "bin" / "python"
@@ -94,8 +86,11 @@ def main() -> None:
         return
     if args.baseline is None:
         parser.error("--baseline <another checkout> is needed (or --digests-only)")
+    from cep.runs.records import code_version  # here, not at the top: --digests-only imports the other checkout's cep
+
     here = Path(__file__).resolve().parents[1]
-    commits = {"this": commit_of(here), "baseline": commit_of(args.baseline)}  # before the minutes of playing
+    # before the minutes of playing; only cep/ decides the episodes
+    commits = {"this": code_version(here, ["cep"]), "baseline": code_version(args.baseline, ["cep"])}
     ours, theirs = digests_in(here, args.episodes), digests_in(args.baseline.resolve(), args.episodes)
     rows = [{**case, "steps": a["steps"], "same": a == b} for case, a, b in zip(cases(), ours, theirs)]
     report = {**commits, "episodes_a_case": args.episodes,

@@ -43,6 +43,7 @@ from cep.analysis.report import (add_paired, collect_cells, collect_results, def
 from cep.runs.banks import named_bank
 from cep.runs.config import load_run_config, quote_override
 from cep.runs.episodes import read_episodes
+from cep.runs.records import code_version
 from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -63,16 +64,6 @@ VERSIONED = ("numpy", "numba", "torch", "stable-baselines3", "gymnasium", "pymun
              "hydra-core", "omegaconf")
 
 
-def git(*cmd: str) -> str:
-    return subprocess.run(["git", *cmd], cwd=ROOT, capture_output=True, text=True).stdout.strip()
-
-
-def code_version() -> str:
-    """The commit the steps run, with ``+changes`` where cep/, conf/ or scripts/ differ from it."""
-    dirty = bool(git("status", "--porcelain", "--", "cep", "conf", "scripts"))
-    return git("rev-parse", "HEAD") + ("+changes" if dirty else "")
-
-
 class StepLog:
     """``<work>/steps.json``: for every step that ran to its end, the code it ran and when; a later invocation that
     skips a step's finished work keeps the record of the run that did it."""
@@ -91,7 +82,7 @@ class StepLog:
             started = datetime.now(timezone.utc).isoformat(timespec="seconds")
             wall = run(cmd)
             if not made_before:
-                self.steps[name] = {"code": code_version(), "started": started, "wall_s": wall}
+                self.steps[name] = {"code": code_version(ROOT), "started": started, "wall_s": wall}
                 self.path.write_text(json.dumps(self.steps, indent=2) + "\n")
             return wall
         return run_step
@@ -205,7 +196,7 @@ def provenance(args, argv: list[str], started: str, timing: dict, work: Path, st
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:
             versions[name] = None
-    return {"commit": code_version(), "steps": steps,
+    return {"commit": code_version(ROOT), "steps": steps,
             "command": "python scripts/reproduce.py " + " ".join(shlex.quote(a) for a in argv),
             "started": started, "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": {"node": platform.node(), "processor": platform.processor() or platform.machine(),

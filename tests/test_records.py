@@ -1,8 +1,9 @@
 import json
+import subprocess
 
 import pytest
 
-from cep.runs.records import read_rows, save_model, write_json, write_rows
+from cep.runs.records import code_version, read_rows, save_model, write_json, write_rows
 
 
 def test_rows_round_trip_with_their_types(tmp_path):
@@ -47,3 +48,25 @@ def test_a_model_is_saved_whole_or_the_previous_file_stays(tmp_path):
     with pytest.raises(OSError, match="disk full"):
         save_model(_Model(b"second model", crash=True), path)
     assert path.read_bytes() == b"first model"  # the half-written new one never took its place
+
+
+@pytest.mark.slow
+def test_the_code_version_is_the_commit_and_says_where_its_paths_changed(tmp_path):
+    assert code_version(tmp_path) == "unknown"  # not a git checkout
+    (tmp_path / "cep").mkdir()
+    (tmp_path / "cep" / "a.py").write_text("x = 1\n")
+    (tmp_path / "notes.md").write_text("a\n")
+
+    def git(*args):
+        return subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                              capture_output=True, text=True).stdout.strip()
+
+    git("init", "-q")
+    git("add", "-A")
+    git("commit", "-qm", "one")
+    head = git("rev-parse", "HEAD")
+    assert code_version(tmp_path) == head
+    (tmp_path / "notes.md").write_text("b\n")  # outside the paths
+    assert code_version(tmp_path, ["cep"]) == head
+    (tmp_path / "cep" / "a.py").write_text("x = 2\n")
+    assert code_version(tmp_path, ["cep"]) == head + "+changes"

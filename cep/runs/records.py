@@ -8,6 +8,7 @@ import hashlib
 import json
 import os
 import shutil
+import subprocess
 from pathlib import Path
 from typing import Sequence
 
@@ -138,3 +139,13 @@ def read_manifest(folder: Path, required: Sequence[str] = (), allowed: Sequence[
         if sha256_file(path) != entry.get("sha256"):
             raise BrokenFolder(f"{name} differs from the manifest's sha256")
     return manifest
+
+
+def code_version(checkout: str | Path, paths: Sequence[str] = ("cep", "conf", "scripts")) -> str:
+    """The git commit ``checkout`` is at, with ``+changes`` where its ``paths`` differ from it; ``unknown`` outside
+    a git checkout."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=checkout, capture_output=True, text=True).stdout.strip()
+
+    head = git("rev-parse", "HEAD")
+    return (head or "unknown") + ("+changes" if head and git("status", "--porcelain", "--", *paths) else "")

@@ -19,6 +19,8 @@ from pathlib import Path
 
 from bench_output import emit, machine
 
+from cep.runs.records import code_version
+
 ROOT = Path(__file__).resolve().parents[2]
 TIERS = {"quick": ["-m", "not slow"], "quick_one_process": ["-m", "not slow", "-n", "0"], "full": []}
 TARGETS_S = {"quick": 120, "full": 600}
@@ -38,9 +40,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, help="also write the JSON here")
     args = parser.parse_args()
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
-                            text=True).stdout.strip()
-    report = {"machine": machine(), "commit": commit, "tiers": {name: timed(a) for name, a in TIERS.items()}}
+    report = {"machine": machine(), "commit": code_version(ROOT),
+              "tiers": {name: timed(a) for name, a in TIERS.items()}}
     report["machine_after"] = machine()
     report["targets"] = {name: {"measured_s": report["tiers"][name]["wall_s"], "target_s": f"< {limit}",
                                 "met": report["tiers"][name]["exit_status"] == 0

@@ -102,8 +102,10 @@ def test_the_headline_counts_strict_wins_and_losses_per_seed_with_an_interval_ov
     assert (sr2l["default_escape_time"], sr2l["default_reward_per_step"]) == (85.0, -0.1)
     assert pfm["seeds"] == [] and pfm["above"] == [None] and pfm["mean_escape_pct"] == 85.0
     table = headline_table(heads)
-    assert table[2].startswith(f"| SR2L deployed | 2 | 82.5 ({low:.1f}-{high:.1f}) | 0 / 1 | 1 / 0 | 85.0 | -0.1000 |")
-    assert table[3] == "| PFM | - | 85.0 | - | - | 90.0 | -0.1000 |"
+    assert sr2l["seed_mean_escape_pct"] == [65.0, 100.0]  # each seed's mean over its cells
+    assert table[2].startswith(
+        f"| SR2L deployed | 2 | 82.5 ({low:.1f}-{high:.1f}) | 65.0 / 100.0 | 0 / 1 | 1 / 0 | 85.0 | -0.1000 |")
+    assert table[3] == "| PFM | - | 85.0 | - | - | - | 90.0 | -0.1000 |"
     assert headline(rows, (1.0, 1.0, 50), {"sr2l": "x"}) == headline(rows, (1.0, 1.0, 50), {"sr2l": "x"})  # repeats
 
 

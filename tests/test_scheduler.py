@@ -78,17 +78,19 @@ def test_the_reproduction_sweeps_each_policy_after_its_own_training_only(root, t
     needs = {step.name: step.after for step in steps}
     assert needs == {
         "train_actor_alone_seed0": (), "train_actor_alone_seed1": (), "train_sr2l_seed0": (), "train_sr2l_seed1": (),
-        "train_iac_seed0": (),
-        "table1_sr2l_seed0": ("train_sr2l_seed0",), "table1_iac_seed0": ("train_iac_seed0",),
+        "train_iac_seed0": (), "train_iac_1000_seed0": (),
+        "table1_sr2l_seed0": ("train_sr2l_seed0",), "table1_sr2l_seed1": ("train_sr2l_seed1",),
+        "table1_iac_seed0": ("train_iac_seed0",), "table1_iac_1000_seed0": ("train_iac_1000_seed0",),
         "table1_sr2l_actor_seed0": ("train_sr2l_seed0",), "table1_sr2l_actor_seed1": ("train_sr2l_seed1",),
         "table1_actor_alone_seed0": ("train_actor_alone_seed0",),
         "table1_actor_alone_seed1": ("train_actor_alone_seed1",),
         "table1_pfm": (), "generalisation_sr2l": ("train_sr2l_seed0",), "generalisation_pfm": (),
         "episode_figures": ("train_sr2l_seed0",)}
     # the longest trainings first; the slowest sweeps first among those ready at once
-    assert [s.name for s in steps][:2] == ["train_actor_alone_seed0", "train_actor_alone_seed1"]
+    assert [s.name for s in steps][:3] == ["train_iac_1000_seed0", "train_actor_alone_seed0", "train_actor_alone_seed1"]
     assert [s.name for s in steps if s.name.endswith("seed0") and s.name.startswith("table1")] == [
-        "table1_sr2l_seed0", "table1_iac_seed0", "table1_actor_alone_seed0", "table1_sr2l_actor_seed0"]
+        "table1_sr2l_seed0", "table1_iac_1000_seed0", "table1_iac_seed0", "table1_actor_alone_seed0",
+        "table1_sr2l_actor_seed0"]
     commands = {s.name: s.command for s in steps}
     for name, command in commands.items():
         if name.startswith(("table1", "generalisation")):  # on the test bank, every cell in one process
@@ -96,5 +98,29 @@ def test_the_reproduction_sweeps_each_policy_after_its_own_training_only(root, t
         if name.startswith("train"):  # the actor alone watched on the test bank; nothing else changed
             assert {"train.eval_every=5", "train.eval_episodes=100", "eval.bank=test"} <= set(command), name
     assert f"model={runs['iac', 0]}" in commands["table1_iac_seed0"]
+    assert "train.episodes=1000" in commands["train_iac_1000_seed0"]
+    assert not any(c.startswith("train.episodes") for c in commands["train_iac_seed0"])
     assert "experiment=study/actor_alone" in commands["train_actor_alone_seed1"]
     assert "agent=planner" in commands["table1_pfm"] and "sweep=table1" in commands["table1_pfm"]
+
+
+def test_a_reused_policy_is_neither_trained_nor_evaluated_again(root, tmp_path):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("reproduce", root / "scripts" / "reproduce.py")
+    reproduce = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(reproduce)
+    args = reproduce.argument_parser().parse_args(["--seeds", "0", "--actor-seeds", "0", "1", "--no-iac",
+                                                   "--reuse", "actor_alone:1", "--reuse", "sr2l_actor:1"])
+    args.reuse = set(args.reuse)
+    runs = reproduce.training_runs(args, tmp_path)
+    policies = reproduce.evaluated_policies(args, runs)
+    assert set(runs) == {("sr2l", 0), ("sr2l", 1), ("actor_alone", 0)}  # sr2l seed 1 is still deployed
+    assert ("actor_alone", 1) not in policies and ("sr2l_actor", 1) not in policies and ("sr2l", 1) in policies
+    with pytest.raises(SystemExit, match="actor_alone:1"):  # no earlier table to take it from
+        reproduce.reused_rows(args, tmp_path / "table1.csv")
+    kept = reproduce.reused_rows(args, root / "results" / "paper" / "table1.csv")  # 25 cells each, as written
+    assert len(kept) == 50 and {(r["agent"], r["seed"]) for r in kept} == {("actor_alone", 1), ("sr2l_actor", 1)}
+    assert all(r["vs_pfm"] in ("above", "tied", "below") and r["episodes"] == 1000 for r in kept)
+    with pytest.raises(SystemExit):
+        reproduce.argument_parser().parse_args(["--reuse", "nonsense:1"])

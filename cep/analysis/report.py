@@ -107,6 +107,58 @@ def add_paired(rows: list[dict], baseline: str = "pfm") -> list[dict]:
     return rows
 
 
+def paired_by_seed(rows: list[dict], agent: str, baseline: str) -> list[dict]:
+    """``agent`` against ``baseline`` of the same training seed, cell by cell on the same episodes (both rows with the
+    ``dir`` of their ``episodes.csv``): per (seed, cell) the episodes only ``agent`` escaped, those only ``baseline``
+    escaped, McNemar's exact p and the verdict (above, tied, below)."""
+    base = {(r.get("seed"), cell_key(r)): r for r in rows if r["agent"] == baseline and r.get("dir")}
+    out = []
+    for row in rows:
+        other = base.get((row.get("seed"), cell_key(row)))
+        if row["agent"] != agent or not row.get("dir") or other is None:
+            continue
+        ours = read_episodes(Path(row["dir"]) / "episodes.csv")
+        theirs = read_episodes(Path(other["dir"]) / "episodes.csv")
+        result = paired([e.escaped for e in ours], [e.escaped for e in theirs], [e.seed for e in ours],
+                        [e.seed for e in theirs])
+        out.append({"agent": agent, "versus": baseline, "seed": row.get("seed"), "speed_ratio": row["speed_ratio"],
+                    "sensing_ratio": row["sensing_ratio"], "pursuers": row["pursuers"], "escape_pct": row["escape_pct"],
+                    "versus_escape_pct": other["escape_pct"], "only_agent": result.only_policy,
+                    "only_versus": result.only_baseline, "p": round(result.p, 6), "verdict": result.verdict})
+    return out
+
+
+def verdict_counts(pairs: list[dict]) -> dict:
+    """Per training seed (in order) the cells strictly above, tied with and strictly below (:func:`paired_by_seed`)."""
+    seeds = list(dict.fromkeys(p["seed"] for p in pairs))
+    return {key: [sum(p["verdict"] == key for p in pairs if p["seed"] == s) for s in seeds]
+            for key in ("above", "tied", "below")} | {"seeds": seeds}
+
+
+def read_table1(path: str | Path) -> list[dict]:
+    """The rows of a ``table1.csv`` (:func:`write_table1`) back as :func:`table1_rows` makes them, without ``dir``:
+    numbers as numbers, empty fields as None, the interval as a pair."""
+    def number(text: str):
+        if text == "":
+            return None
+        value = float(text)
+        return int(value) if value.is_integer() and "." not in text else value
+
+    rows = []
+    with open(path, newline="") as f:
+        for raw in csv.DictReader(f):
+            row = {}
+            for key, text in raw.items():
+                if key in ("agent", "vs_pfm"):
+                    row[key] = text or None
+                elif key == "escape_pct_ci95":
+                    row[key] = [float(x) for x in text.split("-")] if text else []
+                else:
+                    row[key] = number(text)
+            rows.append(row)
+    return rows
+
+
 def _cell_name(key: Cell) -> str:
     return f"V'={key[0]:g}, R'={key[1]:g}, {key[2]} pursuers"
 
@@ -235,9 +287,10 @@ def count_rows(rows: list[dict]) -> list[list]:
 
 
 def headline(rows: list[dict], default_cell: Cell, labels: dict[str, str]) -> list[dict]:
-    """One row per policy of ``labels`` (in that order): its training seeds; the mean escape over Table 1 with
-    rliable's 95% interval over the seeds; per seed the cells strictly above, tied with and strictly below PFM and
-    those meeting the paper; in the default cell the mean escape time and reward per step (means over seeds)."""
+    """One row per policy of ``labels`` (in that order): its training seeds; the mean escape over Table 1 of each seed
+    and over all, with rliable's 95% stratified bootstrap interval (runs resampled within each cell); per seed the
+    cells strictly above, tied with and strictly below PFM and those meeting the paper; in the default cell the mean
+    escape time and reward per step (means over seeds)."""
     out = []
     for agent, label in labels.items():
         mine = [r for r in rows if r["agent"] == agent and "escape_pct" in r]
@@ -252,6 +305,8 @@ def headline(rows: list[dict], default_cell: Cell, labels: dict[str, str]) -> li
         times = [r["escape_time"] for r in default if r["escape_time"] is not None]
         out.append({"policy": agent, "label": label, "seeds": seeds if seeds != [None] else [],
                     "mean_escape_pct": round(mean, 2), "mean_escape_pct_ci95": [round(low, 2), round(high, 2)],
+                    "seed_mean_escape_pct": [round(sum(r["escape_pct"] for r in of_seed) / len(of_seed), 2)
+                                             for of_seed in by_seed],
                     **{key: [c[key] for c in counts] for key in ("above", "tied", "below", "meets_paper")},
                     "default_escape_time": round(sum(times) / len(times), 1) if times else None,
                     "default_reward_per_step": round(sum(r["reward_per_step"] for r in default) / len(default), 4)
@@ -265,14 +320,22 @@ def headline_table(rows: list[dict]) -> list[str]:
         return " / ".join(map(str, values)) if values[0] is not None else "-"
 
     body = []
+    against = any("versus_sr2l" in r for r in rows)
     for r in rows:
         low, high = r["mean_escape_pct_ci95"]
         interval = f" ({low:.1f}-{high:.1f})" if len(r["seeds"]) > 1 else ""
-        body.append([r["label"], len(r["seeds"]) or "-", f"{r['mean_escape_pct']:.1f}{interval}",
-                     per_seed(r["above"]), per_seed(r["below"]), r["default_escape_time"],
-                     f"{r['default_reward_per_step']:.4f}"])
-    return markdown_table(["policy", "training seeds", "mean escape over Table 1, % (95% CI over seeds)",
-                           "cells strictly above PFM, per seed", "cells strictly below PFM, per seed",
+        seed_means = " / ".join(f"{x:.1f}" for x in r["seed_mean_escape_pct"]) if r["seeds"] else "-"
+        versus = r.get("versus_sr2l")
+        body.append([r["label"], len(r["seeds"]) or "-", f"{r['mean_escape_pct']:.1f}{interval}", seed_means,
+                     per_seed(r["above"]), per_seed(r["below"]),
+                     *([f"{per_seed(versus['above'])} ; {per_seed(versus['below'])}" if versus else "-"]
+                       if against else []),
+                     r["default_escape_time"], f"{r['default_reward_per_step']:.4f}"])
+    return markdown_table(["policy", "training seeds",
+                           "mean escape over Table 1, % (95% stratified bootstrap CI over runs and cells)",
+                           "mean escape per seed, %", "cells strictly above PFM, per seed",
+                           "cells strictly below PFM, per seed",
+                           *(["cells strictly above ; below SR2L deployed of its seed"] if against else []),
                            "default cell: escape time (steps)", "default cell: reward per step"], body)
 
 

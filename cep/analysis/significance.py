@@ -61,7 +61,8 @@ def paired(policy: Sequence[bool], baseline: Sequence[bool], seeds: Sequence[int
 
 def seed_interval(scores: np.ndarray, reps: int = 10_000, seed: int = 0) -> tuple[float, float, float]:
     """(mean, low, high): the mean over every seed and cell of a (seeds, cells) score matrix, with rliable's 95%
-    stratified bootstrap interval over the seeds (one seed: the interval is the point)."""
+    stratified bootstrap interval: the seeds (runs) resampled within each cell (stratum), so it is an interval over
+    runs and cells, not over the seeds' means (one seed: the interval is the point)."""
     from rliable import library as rly
     from rliable import metrics
 

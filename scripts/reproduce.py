@@ -46,11 +46,10 @@ from cep.analysis.report import (add_paired, collect_cells, collect_results, def
 from cep.runs.banks import named_bank
 from cep.runs.config import load_run_config, quote_override
 from cep.runs.episodes import read_episodes
-from cep.runs.records import code_version, write_rows
+from cep.runs.records import code_version, copy_file, portable, write_json, write_rows
 from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
-COMMANDS: list[str] = []
 #: the report's policies, in the headline's order: name -> its name in the headline
 SHORT = {"sr2l": "SR2L deployed", "sr2l_actor": "SR2L's actor alone", "actor_alone": "the best actor alone",
          "iac_1000": "IAC, 1000 episodes (the paper's protocol)", "iac": "IAC at SR2L's budget (100 episodes)",
@@ -102,11 +101,27 @@ def run(cmd: list[str] | Callable[[], object]) -> float:
     if callable(cmd):
         cmd()
     else:
-        shown = ["python" if c == sys.executable else c.replace(f"{ROOT}/", "") for c in cmd]
-        COMMANDS.append(" ".join(shlex.quote(c) for c in shown))
-        print("+", COMMANDS[-1], flush=True)
+        print("+", shown(cmd), flush=True)
         subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "HYDRA_FULL_ERROR": "1"})
     return round(time.perf_counter() - start, 1)
+
+
+def shown(cmd: list[str]) -> str:
+    """A step's command as a user types it from the repository root."""
+    return " ".join(shlex.quote("python" if c == sys.executable else c.replace(f"{ROOT}/", "")) for c in cmd)
+
+
+def commands_page(args, work: Path, out: Path, reused: dict) -> str:
+    """``commands.md``: every command of the reproduction, in the plan's order, whether it ran in this invocation,
+    in an earlier one, or made the rows ``--reuse`` kept (marked with the commit that ran it)."""
+    plan = argparse.Namespace(**{**vars(args), "reuse": set()})
+    runs = training_runs(plan, work)
+    lines = []
+    for step in reproduction_steps(plan, runs, evaluated_policies(plan, runs), work, out):
+        if not callable(step.command):
+            lines.append(shown(step.command) + (f"  # kept: run at {reused[step.name]['code'][:7]}"
+                                                if step.name in reused else ""))
+    return "# The commands of this reproduction, in order\n\n```bash\n" + "\n".join(lines) + "\n```\n"
 
 
 def cep(*args: str) -> list[str]:
@@ -234,7 +249,7 @@ def provenance(args, argv: list[str], started: str, timing: dict, work: Path, st
         except metadata.PackageNotFoundError:
             versions[name] = None
     return {"commit": code_version(ROOT), "steps": steps,
-            "command": "python scripts/reproduce.py " + " ".join(shlex.quote(a) for a in argv),
+            "command": "python scripts/reproduce.py " + " ".join(shlex.quote(str(portable(a, ROOT))) for a in argv),
             "started": started, "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
             "machine": {"node": platform.node(), "processor": platform.processor() or platform.machine(),
                         "cpus": os.cpu_count(), "system": platform.platform()},
@@ -273,13 +288,43 @@ def in_order(rows: list[dict]) -> list[dict]:
     return sorted(rows, key=lambda r: (order.index(r["agent"]), -1 if r["seed"] is None else r["seed"]))
 
 
-def write_report(args, runs: dict, policies: dict, work: Path, out: Path, kept: list[dict]) -> None:
+#: the committed models (``<out>/models/``): the headline's policies of the first seed, each replayed by
+#: tests/test_models.py on the default cell's test-bank episodes it played for Table 1
+COMMITTED = ("sr2l", "sr2l_actor", "actor_alone", "iac_1000", "iac")
+
+
+def commit_models(args, runs: dict, sweeps: dict, out: Path) -> dict:
+    """Copies each committed policy's run (``config.yaml``, ``model.zip``) and its default-cell episodes into
+    ``<out>/models/`` and writes ``models.json``: policy -> its folder, mode, cell, episodes and escape %."""
+    first, record = args.seeds[0], {}
+    for policy in COMMITTED:
+        if (policy, first) not in sweeps or DEFAULT_CELL not in sweeps[policy, first]:
+            continue
+        training, arguments = EVALUATED[policy]
+        folder = out / "models" / f"{training}_seed{first}"
+        folder.mkdir(parents=True, exist_ok=True)
+        for name in ("config.yaml", "model.zip"):
+            copy_file(runs[training, first] / name, folder / name)
+        cell = sweeps[policy, first][DEFAULT_CELL]
+        copy_file(Path(cell["dir"]) / "episodes.csv", out / "models" / f"{policy}_seed{first}_default_cell.csv")
+        record[policy] = {"model": folder.name, "mode": "actor" if "eval.policy=actor" in arguments else "deployed",
+                          "seed": first, "cell": dict(zip(("speed_ratio", "sensing_ratio", "pursuers"), DEFAULT_CELL)),
+                          "bank": "test", "first_seed": named_bank("test"), "episodes": cell["metrics"]["episodes"],
+                          "env": cell["env"],
+                          "episodes_file": f"{policy}_seed{first}_default_cell.csv",
+                          "escape_pct": round(100 * cell["metrics"]["escape_rate"], 1)}
+    write_json(record, out / "models" / "models.json")
+    return record
+
+
+def write_report(args, runs: dict, policies: dict, work: Path, out: Path, kept: list[dict], reused: dict) -> None:
     sweeps = {key: collect_cells(sweep_dir(work, *key)) for key in policies}
     rows = [row for (label, seed), cells in sweeps.items() for row in table1_rows({label: cells}, seed)]
     add_paired(rows, "pfm")
     pairs = [pair for agent in AGAINST_SR2L for pair in paired_by_seed(rows, agent, "sr2l")]
     rows = in_order(rows + kept)
     write_table1(rows, out, POLICIES)
+    commit_models(args, runs, sweeps, out)
     write_rows(pairs, out / "against_sr2l.csv")
     heads = headline(rows, DEFAULT_CELL, SHORT)
     for head in heads:
@@ -300,8 +345,7 @@ def write_report(args, runs: dict, policies: dict, work: Path, out: Path, kept: 
     curves = {"sr2l": [runs["sr2l", s] for s in args.seeds if ("sr2l", s) in runs],
               "iac": [runs["iac_1000", s] for s in args.seeds if ("iac_1000", s) in runs]}
     convergence_summary(out, {a: r for a, r in curves.items() if r}, level=args.level)
-    (out / "commands.md").write_text("# The commands of this reproduction, in order\n\n```bash\n" +
-                                     "\n".join(COMMANDS) + "\n```\n")
+    (out / "commands.md").write_text(commands_page(args, work, out, reused))
 
 
 def argument_parser() -> argparse.ArgumentParser:
@@ -360,7 +404,7 @@ def main(argv=None) -> None:
     log = StepLog(work)
     timing = {f"{name}_s": wall for name, wall in run_steps(
         steps, args.jobs, log.runner(steps, finished_steps(args, runs, policies, work))).items()}
-    write_report(args, runs, policies, work, out, kept)
+    write_report(args, runs, policies, work, out, kept, kept_steps)
     timing["reproduction_s"] = round(time.perf_counter() - start, 1)
     (out / "PROVENANCE.json").write_text(json.dumps(provenance(args, argv, started, timing, work,
                                                                {**kept_steps, **log.steps}),

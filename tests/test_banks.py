@@ -68,3 +68,35 @@ def test_a_run_may_be_evaluated_on_the_test_bank_and_the_banks_beside_it_are_fin
     assert smoke("eval.bank=test", "train.eval_every=1").eval.first_seed == 7_000_000
     assert smoke("train.select_every=5", "train.select_seed=6999980").train.select_seed == 6_999_980
     assert smoke("eval.seed=16777216", "seed=1").eval.first_seed == 16_777_216  # seed 1 starts at 2 * 2^24
+
+
+@pytest.mark.parametrize("overrides, message", [
+    # a bank of one's own that starts inside the test bank, or runs into it
+    (("agent=planner", "eval.seed=7000001"), r"eval.seed=7000001: the seed bank of one's own .* overlaps the test "
+                                             r"bank .*eval.seed must be <= 6999800 or >= 8000000"),
+    (("agent=planner", "eval.seed=6999990", "eval.episodes=20"), r"eval.seed=6999990: .* overlaps the test bank"),
+    # a named bank holds BANK_SIZE episodes: more would play the next bank's start states
+    (("agent=planner", "eval.episodes=1000001"), r"eval.episodes=1000001: the tuning bank holds 1000000 episodes"),
+    (("agent=planner", "eval.bank=test", "eval.episodes=1000001"), r"eval.episodes=1000001: the test bank holds"),
+])
+def test_an_evaluation_never_reaches_the_test_bank_by_a_seed_of_its_own(compose, overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        compose(*overrides, entry="evaluate")
+    assert compose("agent=planner", "eval.seed=6999800", entry="evaluate").eval.first_seed == 6_999_800
+    assert compose("agent=planner", "eval.episodes=1000000", entry="evaluate").eval.episodes == 1_000_000
+
+
+@pytest.mark.parametrize("overrides, message", [
+    # the validations on the distillation's episodes: the moved key is named
+    (("train.select_every=5", "train.select_seed=4000000", "train.distil_rounds=1"),
+     r"train.select_seed=4000000: the validations .* overlaps the distillation's episodes .*train.select_seed must "
+     r"be <= 3999980 or >= 4000500"),
+    (("train.select_every=5", "train.distil_rounds=1", "train.distil_seed=1999990"),
+     r"train.distil_seed=1999990: the distillation's episodes .* overlaps the validations"),
+    # the distillation on seed 0's training episodes
+    (("train.distil_rounds=1", "train.distil_seed=16777200"),
+     r"train.distil_seed=16777200: the distillation's episodes .* overlaps the training episodes"),
+])
+def test_the_banks_that_shape_a_model_are_kept_apart_from_each_other(smoke, overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        smoke(*overrides)

@@ -127,3 +127,38 @@ def test_training_learns_what_it_learned_for_the_results(overrides, smoke, untra
     model.learn(total_timesteps=200)
     prints = fingerprint(model)
     assert (prints["policy"], prints["replay_buffer"]) == TRAINED[overrides]
+
+
+#: the default trainings themselves (``python -m cep.train`` and ``agent=iac``, [256, 256] nets, seed 0) to 25
+#: episodes (about 2,100 env steps): the digest of every episode record but its wall time (steps, rewards, outcomes)
+#: and of the final model's networks. results/paper's SR2L and IAC rows are those trainings run on to their budgets.
+DEFAULT_TRAINING = {
+    "sr2l": ("3955b86798e0c9768fe2775bc8455a7d1f48cf0e9ddfd7236b152c067a08de14",
+             "2a6001d6a12d82d8533ccf7bdc35c750e6dd4c6169cf581f087728031bbe57d9"),
+    "iac": ("2ac16f190a31804fc70b61449f3aa72e877b256461fbe6c539e8b83cba9b850f",
+            "4dcba88f194e5d2efb9613e8bd368e7110a603ac08872ff0be535a30cea34e4a"),
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("agent", DEFAULT_TRAINING)
+def test_the_default_training_learns_what_it_learned_for_the_results(agent, compose, tmp_path):
+    import hashlib
+
+    import torch
+
+    from cep.runs.checkpoints import fingerprint
+    from cep.runs.records import read_rows
+    from cep.runs.train import model_class, train
+
+    cfg = compose(f"agent={agent}", "seed=0", "train.episodes=25", "eval.episodes=1", "train.progress_bar=false")
+    threads = torch.get_num_threads()
+    try:
+        metrics = train(cfg, tmp_path)
+        model = model_class(cfg).load(tmp_path / "model.zip", device="cpu")
+    finally:
+        torch.set_num_threads(threads)
+    rows = [{k: v for k, v in row.items() if k != "wall_s"} for row in read_rows(tmp_path / "episodes.csv")]
+    assert len(rows) == 25 and metrics["train"]["num_timesteps"] >= 2000
+    records = hashlib.sha256(repr(rows).encode()).hexdigest()
+    assert (records, fingerprint(model)["policy"]) == DEFAULT_TRAINING[agent]

@@ -4,6 +4,7 @@ and whose quoted tables are the generated files', results/ small and generated, 
 import re
 import subprocess
 import sys
+from decimal import ROUND_HALF_UP, Decimal
 from pathlib import Path
 
 import pytest
@@ -35,9 +36,15 @@ def broken_links(page: Path) -> list[str]:
             and not (page.parent / target.split("#")[0]).exists()]
 
 
+def tables(lines: list[str]) -> list[list[str]]:
+    """Every whole Markdown table of ``lines``: each run of consecutive table rows."""
+    return [table_after(lines, i) for i, line in enumerate(lines)
+            if line.startswith("|") and (i == 0 or not lines[i - 1].startswith("|"))]
+
+
 def misquoted(page: Path, root: Path = ROOT) -> list[str]:
-    """Each table after a ``<!-- verbatim: <file under root> -->`` marker must be rows of that file, word for word:
-    the rows that are not, and the markers with no table."""
+    """Each table after a ``<!-- verbatim: <file under root> -->`` marker must be a whole table of that file, word for
+    word: every row, in order. The markers whose table is not, and the markers with no table."""
     lines, wrong = page.read_text().splitlines(), []
     for i, line in enumerate(lines):
         found = VERBATIM.search(line)
@@ -45,10 +52,74 @@ def misquoted(page: Path, root: Path = ROOT) -> list[str]:
             continue
         source = root / found.group(1)
         quoted = table_after(lines, i + 1)
-        have = set(source.read_text().splitlines()) if source.is_file() else set()
+        whole = tables(source.read_text().splitlines()) if source.is_file() else []
         if not quoted:
             wrong.append(f"{page.name}:{i + 1}: no table after the marker")
-        wrong += [f"{page.name}: {row} is not in {found.group(1)}" for row in quoted if row not in have]
+        elif quoted not in whole:
+            wrong.append(f"{page.name}:{i + 1}: the table is not one of {found.group(1)}'s, whole and in order")
+    return wrong
+
+
+#: a result's number in prose: a decimal, or a whole number read as a percentage or a ratio (``85%``, ``15x``)
+PROSE_NUMBER = re.compile(r"(?<![\w.\-/'])-?\d+(?:,\d{3})*(?:\.\d+)?(?=x\b|%|[^\w/.]|\.\D|\.$|$)")
+#: a file a page cites: a path under results/, or a path at a commit of main (``d3bb745:README.md``)
+CITED_AT_COMMIT = re.compile(r"\b([0-9a-f]{7,40}):([\w./\-]+)")
+CITED_RESULT = re.compile(r"\bresults/[\w./\-]*\w")
+
+
+def cited_texts(page: Path, root: Path = ROOT) -> list[str]:
+    """The texts of the result files ``page`` cites: its links and paths under results/ (a folder: its files) and
+    its ``<commit>:<path>`` files."""
+    text, paths = page.read_text(), set()
+    for target in [*CITED_RESULT.findall(text), *LINK.findall(text)]:
+        for base in (root, page.parent):
+            path = (base / target.split("#")[0]).resolve()
+            if path.is_relative_to(root / "results") and path.exists():
+                paths |= {q for q in path.rglob("*") if q.is_file()} if path.is_dir() else {path}
+    texts = [p.read_text(errors="ignore") for p in sorted(paths) if p.suffix in (".json", ".csv", ".md")]
+    for commit, path in set(CITED_AT_COMMIT.findall(text)):
+        shown = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=root, capture_output=True, text=True)
+        texts += [shown.stdout] if shown.returncode == 0 else []
+        if shown.returncode == 0 and path.endswith("/"):  # a folder at that commit: its files
+            names = subprocess.run(["git", "ls-tree", "-r", "--name-only", commit, path], cwd=root,
+                                   capture_output=True, text=True).stdout.split()
+            texts += [subprocess.run(["git", "show", f"{commit}:{n}"], cwd=root, capture_output=True,
+                                     text=True).stdout for n in names]
+    return texts
+
+
+def half_up(value: float, places: int) -> Decimal:
+    """``value`` rounded as a reader rounds it (1.815 to 1.82), not as binary floating point does."""
+    return Decimal(repr(round(value, 12))).quantize(Decimal(1).scaleb(-places), ROUND_HALF_UP)
+
+
+def unsourced_numbers(page: Path, root: Path = ROOT) -> list[str]:
+    """The numbers of ``page``'s prose and tables (not its code, comments or verbatim tables, which
+    :func:`misquoted` checks whole) that report a result (a decimal, or a whole number followed by % or x; not one
+    after =, <= or >=, a setting or a target) and are in none of the files it cites: neither as written, nor as a
+    value of the file at the number's precision, nor as a rate of the file times 100."""
+    values = set()
+    for text in cited_texts(page, root):  # as written, and with thousands' separators dropped (44,150)
+        for found in re.findall(r"\d+(?:\.\d+)?(?:e-?\d+)?", text + re.sub(r"(?<=\d),(?=\d{3})", "", text)):
+            if float(found) < 1e9:  # counts and ids beyond are no result a page quotes
+                values |= {float(found), -float(found)}
+    wrong, code, quoted = [], False, False
+    for n, line in enumerate(page.read_text().splitlines(), 1):
+        if line.startswith("```"):
+            code = not code
+        quoted = bool(VERBATIM.search(line)) or (quoted and line.startswith("|"))  # checked whole, by misquoted
+        if code or quoted or line.startswith(("<!--", "```")) or re.fullmatch(r"\|[ :|-]+\|", line):
+            continue
+        line = re.sub(r"\]\([^)]*\)", "]", re.sub(r"`[^`]*`", "", line))
+        for found in PROSE_NUMBER.finditer(line):
+            token, after = found.group().replace(",", ""), line[found.end():found.end() + 1]
+            if "." not in token and after not in ("%", "x"):
+                continue
+            if re.search(r"(=|<=|>=|<|>) ?$", line[:found.start()]):  # a setting or a target, not a result
+                continue
+            places, number = len(token.partition(".")[2]), Decimal(token)
+            if not any(half_up(v, places) == number or half_up(100 * v, places) == number for v in values):
+                wrong.append(f"{page.relative_to(root)}:{n}: {found.group()}")
     return wrong
 
 
@@ -91,11 +162,35 @@ def test_every_quoted_table_of_the_docs_is_its_generated_file_word_for_word():
     assert sum(len(VERBATIM.findall(p.read_text())) for p in pages()) >= 3  # the check has tables to check
 
 
-def test_the_quote_check_sees_a_changed_number_and_a_missing_table(tmp_path):
-    (tmp_path / "made.md").write_text("| a | b |\n|---|---|\n| 1 | 2 |\n")
+def test_the_quote_check_sees_a_changed_number_a_dropped_or_moved_row_and_a_missing_table(tmp_path):
+    (tmp_path / "made.md").write_text("| a | b |\n|---|---|\n| 1 | 2 |\n| 3 | 4 |\n")
     page = tmp_path / "page.md"
-    page.write_text("<!-- verbatim: made.md -->\n| a | b |\n|---|---|\n| 1 | 3 |\n\n<!-- verbatim: made.md -->\n\n")
-    assert misquoted(page, tmp_path) == ["page.md: | 1 | 3 | is not in made.md", "page.md:6: no table after the marker"]
+    head = "| a | b |\n|---|---|\n"
+    page.write_text(f"<!-- verbatim: made.md -->\n{head}| 1 | 2 |\n| 3 | 4 |\n")
+    assert misquoted(page, tmp_path) == []
+    for body in ("| 1 | 2 |\n| 3 | 5 |\n", "| 1 | 2 |\n", "| 3 | 4 |\n| 1 | 2 |\n"):  # changed, dropped, moved
+        page.write_text(f"<!-- verbatim: made.md -->\n{head}{body}")
+        assert misquoted(page, tmp_path) == ["page.md:1: the table is not one of made.md's, whole and in order"]
+    page.write_text("<!-- verbatim: made.md -->\n\n")
+    assert misquoted(page, tmp_path) == ["page.md:1: no table after the marker"]
+
+
+def test_every_number_of_the_results_prose_is_in_a_file_the_page_cites():
+    wrong = [w for page in [ROOT / "README.md", *sorted((ROOT / "docs" / "results").glob("*.md"))]
+             for w in unsourced_numbers(page)]
+    assert not wrong, wrong
+
+
+def test_the_number_check_sees_a_number_of_no_cited_file(tmp_path):
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "made.json").write_text('{"escape_rate": 0.8861, "steps": 73.24}')
+    page = tmp_path / "page.md"
+    (tmp_path / "made.md").write_text("| a |\n| 99.9 |\n")
+    page.write_text("From [made](results/made.json): 88.6% and 73.2 steps, 15 cells, k_b = 1.5.\n"
+                    "<!-- verbatim: made.md -->\n| a |\n| 99.9 |\n")
+    assert unsourced_numbers(page, tmp_path) == []
+    page.write_text("From [made](results/made.json): 88.7% and 12x; `99.9` is code.\n| 73.3 | a table of its own |\n")
+    assert unsourced_numbers(page, tmp_path) == ["page.md:1: 88.7", "page.md:1: 12", "page.md:2: 73.3"]
 
 
 def test_the_deviation_count_of_the_readme_and_of_the_page_is_the_table_of_the_page():
@@ -135,3 +230,25 @@ def test_the_configuration_page_is_what_the_schema_says():
     out = subprocess.run([sys.executable, "scripts/config_reference.py", "--check"], cwd=ROOT, capture_output=True,
                          text=True, timeout=300)
     assert out.returncode == 0, out.stdout + out.stderr
+
+
+def commands_of(page: Path) -> list[tuple[str, list[str]]]:
+    """The cep commands of a commands page: (entry point, the overrides of its first job): Hydra's own keys left out,
+    a swept key at its first value."""
+    import shlex
+
+    found = []
+    for line in page.read_text().splitlines():
+        if not line.startswith("python -m cep."):
+            continue
+        words = shlex.split(line, comments=True)
+        overrides = [w.split(",")[0] for w in words[3:] if w != "-m" and not w.startswith(("hydra.", "hydra/"))]
+        found.append((words[2].removeprefix("cep."), overrides))
+    return found
+
+
+def test_the_reproduction_s_recorded_commands_compose_as_written(compose):
+    commands = commands_of(ROOT / "results" / "paper" / "commands.md")
+    assert {entry for entry, _ in commands} == {"train", "evaluate"} and len(commands) >= 30
+    for entry, overrides in commands:
+        compose(*overrides, entry=entry)  # a key or a choice that no longer exists raises here, by name

@@ -493,6 +493,14 @@ class EvalConfig:
             checks.integer("eval.seed", self.seed, low=0, high=SEED_MAX)
             checks.require(self.bank == "tuning", "eval.seed", self.seed,
                            f"a bank of one's own replaces eval.bank={self.bank}: give one of the two")
+            # the test bank is played by name only, so that no result of it is ever labelled a bank of one's own
+            require_apart(Bank("seed bank of one's own", "eval.seed", self.seed, self.episodes),
+                          Bank("test bank", "eval.bank", named_bank("test"), BANK_SIZE),
+                          "the test bank is played as eval.bank=test only")
+        else:
+            checks.require(self.episodes <= BANK_SIZE, "eval.episodes", self.episodes,
+                           f"the {self.bank} bank holds {BANK_SIZE} episodes before the next bank's first seed: "
+                           f"must be in [1, {BANK_SIZE}]")
         checks.require(self.first_seed + self.episodes - 1 <= SEED_MAX, "eval.seed", self.first_seed,
                        f"the seed bank eval.seed + k, k < eval.episodes={self.episodes}, must stay <= {SEED_MAX}: "
                        f"eval.seed <= {SEED_MAX - self.episodes + 1}")
@@ -682,6 +690,13 @@ class _RunBanks:
                 if movable.get(judged_bank.key) and run._blame((bank.key, judged_bank.key)) == judged_bank.key:
                     require_apart(judged_bank, bank, why)
                 require_apart(bank, judged_bank, why)
+        # the banks that shape the model are kept apart from each other too: a validation on the episodes the actor
+        # was fitted or trained on would choose the snapshot that remembers them best
+        for i, (bank, _) in enumerate(learned):
+            for other, _ in learned[i + 1:]:
+                first, second = (other, bank) if run._blame((bank.key, other.key)) == other.key else (bank, other)
+                require_apart(first, second, "the validations, the distillation and the training episodes must "
+                              "each play start states of their own")
 
 
 @dataclass

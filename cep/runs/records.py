@@ -141,6 +141,19 @@ def read_manifest(folder: Path, required: Sequence[str] = (), allowed: Sequence[
     return manifest
 
 
+def portable(value, root: str | Path):
+    """``value`` (a JSON-like object) with every string that is a path under ``root`` made relative to it, so that a
+    committed record holds no machine's paths."""
+    root = str(Path(root).resolve())
+    if isinstance(value, dict):
+        return {key: portable(item, root) for key, item in value.items()}
+    if isinstance(value, list):
+        return [portable(item, root) for item in value]
+    if isinstance(value, str) and (value == root or value.startswith(root + "/")):
+        return value[len(root) + 1:] or "."
+    return value
+
+
 def code_version(checkout: str | Path, paths: Sequence[str] = ("cep", "conf", "scripts")) -> str:
     """The git commit ``checkout`` is at, with ``+changes`` where its ``paths`` differ from it; ``unknown`` outside
     a git checkout."""

@@ -32,6 +32,7 @@ import torch
 from bench_output import emit, machine
 
 from cep.runs.config import TrainRun
+from cep.runs.records import code_version
 from cep.runs.train import build_model, make_vec_env
 
 
@@ -96,7 +97,7 @@ def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict
     # paired by round (the two processes of a round run back to back, on the machine as it is then): the shared
     # machine's speed drifts 1.5x between rounds, more than the difference measured
     paired = statistics.median(a["scaffold_us"] / b["scaffold_us"] for a, b in zip(found["this"], found["baseline"]))
-    return {"baseline": str(baseline), "rounds": rounds, "steps_per_round": steps,
+    return {"baseline": code_version(baseline), "rounds": rounds, "steps_per_round": steps,
             "scaffold_us_median": median, "scaffold_us_min": fastest,
             "this_over_baseline": round(paired, 3), "statistic": "median over rounds of this / baseline in the round",
             "this_over_baseline_of_medians": round(median["this"] / median["baseline"], 3),

@@ -19,10 +19,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from study_steps import (CELLS, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run_study,
+from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run_study,
                          study_arguments, verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
+from cep.runs.records import portable
 from cep.runs.scheduler import Step
 
 STRATEGIES = ["paper", "intercept", "guard", "converge", "learned"]
@@ -141,7 +142,8 @@ def report(args) -> dict:
     (args.out / "pursuit.json").write_text(json.dumps(summary, indent=2) + "\n")
     record = args.work / "pursuers" / "metrics.json"
     if "learned" in strategies and record.is_file():  # the learned pursuers' training and evaluation record
-        (args.out / "learned_pursuers.json").write_text(record.read_text())
+        (args.out / "learned_pursuers.json").write_text(json.dumps(portable(json.loads(record.read_text()), ROOT),
+                                                                   indent=2) + "\n")
     return summary
 
 

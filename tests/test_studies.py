@@ -68,3 +68,24 @@ def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_p
     assert trained() == [("iac", 0), ("sr2l", 0), ("sr2l_actor", 0)]  # by default the first of --seeds
     assert trained(strategy_seeds=[0, 2]) == [("iac", 0), ("iac", 2), ("sr2l", 0), ("sr2l", 2), ("sr2l_actor", 0),
                                               ("sr2l_actor", 2)]
+
+
+def test_the_deviations_study_trains_one_value_apart_and_skips_what_results_already_hold(tmp_path):
+    import deviations
+
+    args = deviations.argument_parser().parse_args(["--rows", "3", "7", "--seeds", "0", "1",
+                                                    "--work", str(tmp_path / "w"), "--out", str(tmp_path / "out")])
+    args.reuse = None
+    steps = {s.name: s for s in deviations.plan(args).steps()}
+    trainings = {name: step.command for name, step in steps.items() if name.startswith("train")}
+    assert set(trainings) == {"train_default_seed0", "train_default_seed1", "train_row3_seed0", "train_row3_seed1"}
+    assert "env.observation=state" in trainings["train_row3_seed1"] and "seed=1" in trainings["train_row3_seed1"]
+    assert not any(c.startswith("env.") for c in trainings["train_default_seed1"])  # the default, one value apart
+    assert all("eval.bank=tuning" in step.command for step in steps.values())  # never the test bank
+    assert {"row7_default_0", "row7_paper_0"} <= set(steps)  # PFM alone at both gains
+    (tmp_path / "out").mkdir()
+    (tmp_path / "out" / "row3_seed1.json").write_text("{}")  # measured already, in results/
+    (tmp_path / "out" / "row7.json").write_text("{}")
+    names = {s.name for s in deviations.plan(args).steps()}
+    assert "train_row3_seed1" not in names and "train_row3_seed0" in names
+    assert not any(n.startswith("row7") for n in names)

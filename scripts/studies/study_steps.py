@@ -51,24 +51,26 @@ class Plan:
         self.trainings: list[Step] = []
         self.evaluations: list[Step] = []
 
-    def train(self, name: str, folder: Path, overrides: list[str], after: tuple = ()) -> tuple[str, ...]:
-        """``cep.train`` into ``folder`` with the reproduction's settings (its convergence probes, the test bank),
+    def train(self, name: str, folder: Path, overrides: list[str], after: tuple = (),
+              bank: str = "test") -> tuple[str, ...]:
+        """``cep.train`` into ``folder`` with the reproduction's settings (its convergence probes, on ``bank``),
         or its resumption from the newest complete checkpoint; what a step that needs the run waits for."""
         if (folder / "metrics.json").is_file():
             return ()
-        command = cep("cep.train", *overrides, *DURING_TRAINING, "eval.bank=test", "train.progress_bar=false",
+        command = cep("cep.train", *overrides, *DURING_TRAINING, f"eval.bank={bank}", "train.progress_bar=false",
                       f"hydra.run.dir={folder}")
         self.trainings.append(Step(name, resumed(folder) or command, after))
         return (name,)
 
-    def evaluate(self, name: str, chosen: list[str], folder: Path, episodes: int, after: tuple = ()) -> None:
-        """The study's cells for the policy of ``chosen`` into ``folder/<cell>``: one multirun for the five
-        V' = R' = 1 cells, one for the default cell."""
-        common = ["eval.bank=test", f"eval.episodes={episodes}", "hydra/launcher=basic", f"hydra.sweep.dir={folder}",
+    def evaluate(self, name: str, chosen: list[str], folder: Path, episodes: int, after: tuple = (),
+                 bank: str = "test") -> None:
+        """The study's cells for the policy of ``chosen`` into ``folder/<cell>`` on ``bank``: one multirun for the
+        five V' = R' = 1 cells, one for the default cell."""
+        common = [f"eval.bank={bank}", f"eval.episodes={episodes}", "hydra/launcher=basic", f"hydra.sweep.dir={folder}",
                   "hydra.sweep.subdir=V${speed_ratio}_R${sensing_ratio}_m${pursuers}"]
         for k, cells in enumerate((["pursuers=10,20,30,40,50", "ratios=v1_r1"], ["pursuers=30", "ratios=v15_r15"])):
             made = [folder / cell_folder(c) / "evaluation.json" for c in (CELLS[1:] if k == 0 else CELLS[:1])]
-            if not all(evaluated(path, episodes) for path in made):
+            if not all(evaluated(path, episodes, bank) for path in made):
                 self.evaluations.append(Step(f"{name}_{k}", cep("cep.evaluate", "-m", *chosen, *cells, *common),
                                              after))
 
@@ -76,13 +78,14 @@ class Plan:
         return self.trainings + self.evaluations
 
 
-def evaluated(path: Path, episodes: int) -> bool:
-    """Whether ``path`` is a finished test-bank evaluation of ``episodes`` episodes (another count is played again)."""
+def evaluated(path: Path, episodes: int, bank: str = "test") -> bool:
+    """Whether ``path`` is a finished evaluation of ``episodes`` episodes on ``bank`` (another count or bank is played
+    again)."""
     try:
-        bank = json.loads(path.read_text())["seed_bank"]
+        found = json.loads(path.read_text())["seed_bank"]
     except (FileNotFoundError, json.JSONDecodeError, KeyError):
         return False
-    return bank.get("name") == "test" and bank.get("episodes") == episodes
+    return found.get("name") == bank and found.get("episodes") == episodes
 
 
 def resumed(folder: Path) -> list[str] | None:

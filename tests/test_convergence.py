@@ -25,3 +25,12 @@ def test_a_summary_of_two_agents_over_seeds(tmp_path):
     assert json.loads((tmp_path / "convergence.json").read_text()) == json.loads(json.dumps(summary))
     for name in ("fig5_convergence.png", "fig5_actor_escape_rate.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_the_plateau_ratio_pairs_the_runs_of_a_seed_and_counts_the_runs_without_one():
+    from cep.analysis.convergence import plateau_ratio
+
+    found = plateau_ratio([50, 50, 65], [250, 100, None])
+    assert found == {"per_seed": [5.0, 2.0, None], "of_means": round(175 / (165 / 3), 2), "lowest": 2.0,
+                     "highest": 5.0, "iac_without_plateau": 1}
+    assert plateau_ratio([50], [None])["of_means"] is None

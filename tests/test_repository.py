@@ -78,12 +78,13 @@ def cited_texts(page: Path, root: Path = ROOT) -> list[str]:
                 paths |= {q for q in path.rglob("*") if q.is_file()} if path.is_dir() else {path}
     texts = [p.read_text(errors="ignore") for p in sorted(paths) if p.suffix in (".json", ".csv", ".md")]
     for commit, path in set(CITED_AT_COMMIT.findall(text)):
-        shown = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=root, capture_output=True, text=True)
+        shown = subprocess.run(["git", "show", f"{commit}:{path}"], cwd=root, capture_output=True, text=True,
+                               errors="ignore")
         texts += [shown.stdout] if shown.returncode == 0 else []
         if shown.returncode == 0 and path.endswith("/"):  # a folder at that commit: its files
             names = subprocess.run(["git", "ls-tree", "-r", "--name-only", commit, path], cwd=root,
-                                   capture_output=True, text=True).stdout.split()
-            texts += [subprocess.run(["git", "show", f"{commit}:{n}"], cwd=root, capture_output=True,
+                                   capture_output=True, text=True, errors="ignore").stdout.split()
+            texts += [subprocess.run(["git", "show", f"{commit}:{n}"], cwd=root, capture_output=True, errors="ignore",
                                      text=True).stdout for n in names]
     return texts
 
@@ -176,8 +177,8 @@ def test_the_quote_check_sees_a_changed_number_a_dropped_or_moved_row_and_a_miss
 
 
 def test_every_number_of_the_results_prose_is_in_a_file_the_page_cites():
-    wrong = [w for page in [ROOT / "README.md", *sorted((ROOT / "docs" / "results").glob("*.md"))]
-             for w in unsourced_numbers(page)]
+    wrong = [w for page in [ROOT / "README.md", ROOT / "docs" / "deviations.md",
+                            *sorted((ROOT / "docs" / "results").glob("*.md"))] for w in unsourced_numbers(page)]
     assert not wrong, wrong
 
 

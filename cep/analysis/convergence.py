@@ -22,6 +22,19 @@ def runs_in(out: Path, agents: list[str]) -> dict[str, list[Path]]:
     return {agent: sorted(p.parent for p in (out / agent).glob("seed*/episodes.csv")) for agent in agents}
 
 
+def plateau_ratio(sr2l: list[int | None], iac: list[int | None]) -> dict:
+    """The paper's convergence claim as a number: IAC's episodes to its plateau over SR2L's, seed by seed (the runs
+    of the same training seed; None where either has none) and of the means over seeds, with the seeds' range."""
+    pairs = [i / s if i and s else None for s, i in zip(sr2l, iac)]
+    found = [x for x in pairs if x is not None]
+    sr2l_found, iac_found = [x for x in sr2l if x], [x for x in iac if x]
+    return {"per_seed": [None if x is None else round(x, 2) for x in pairs],
+            "of_means": round(float(np.mean(iac_found)) / float(np.mean(sr2l_found)), 2)
+            if sr2l_found and iac_found else None,
+            "lowest": round(min(found), 2) if found else None, "highest": round(max(found), 2) if found else None,
+            "iac_without_plateau": sum(x is None for x in iac)}
+
+
 def convergence_summary(out: Path, runs: dict[str, list[Path]], window: int = 50, level: float | None = None) -> dict:
     """Per agent (``runs``: its run folders): the runs, their lengths, the plateau episode of the training reward,
     the final actor-alone escape rate; with SR2L and IAC, the first evaluation reaching ``level`` (default: 95% of
@@ -45,7 +58,9 @@ def convergence_summary(out: Path, runs: dict[str, list[Path]], window: int = 50
         if level is None:  # SR2L's level: its actor-alone escape rate (mean over seeds) at the end of its budget
             level = 0.95 * float(np.mean([e[-1]["escape_rate"] for e in evals["sr2l"] if e]))
         first = {a: [first_episode_reaching(e, level) for e in evals[a]] for a in ("sr2l", "iac")}
-        summary["comparison"] = {"level_escape_rate": level, "first_episode_reaching_level": first}
+        summary["comparison"] = {"level_escape_rate": level, "first_episode_reaching_level": first,
+                                 "plateau_ratio": plateau_ratio(summary["sr2l"]["converged_at_episode"],
+                                                                summary["iac"]["converged_at_episode"])}
     markers = {a: float(np.nanmean([x for x in summary[a]["converged_at_episode"] if x] or [np.nan]))
                for a in agents}
     band_plot({a.upper(): curves[a] for a in agents}, out / "fig5_convergence.png", "reward per step (training)",

@@ -21,7 +21,9 @@ def test_a_summary_of_two_agents_over_seeds(tmp_path):
     assert summary["sr2l"]["converged_at_episode"] == [150, 150]
     assert summary["sr2l"]["final_actor_escape_rate"] == [0.95, 0.95] and summary["iac"]["wall_s"] == [30.0]
     assert summary["comparison"] == {"level_escape_rate": 0.9,
-                                     "first_episode_reaching_level": {"sr2l": [50, 25], "iac": [75]}}
+                                     "first_episode_reaching_level": {"sr2l": [50, 25], "iac": [75]},
+                                     "plateau_ratio": {"per_seed": [1.67], "of_means": 1.67, "lowest": 1.67,
+                                                       "highest": 1.67, "iac_without_plateau": 0}}
     assert json.loads((tmp_path / "convergence.json").read_text()) == json.loads(json.dumps(summary))
     for name in ("fig5_convergence.png", "fig5_actor_escape_rate.png"):
         assert (tmp_path / name).stat().st_size > 10_000

@@ -163,7 +163,7 @@ def test_training_episode_k_starts_from_the_runs_bank_and_another_seed_plays_oth
     cfg = smoke()
     venv = make_vec_env(cfg, cfg.env_kwargs())
     obs = venv.reset()
-    env = __import__("gymnasium").make("cep/ConfinementEscape-v0", **cfg.env_kwargs())
+    env = __import__("gymnasium").make("cep/ConfinementEscape-v1", **cfg.env_kwargs())
     np.testing.assert_array_equal(obs[0], env.reset(seed=training_start(0, 0))[0])
     assert training_start(0, 0) == 2**24 and training_start(1, 0) == 2 * 2**24 and training_start(0, 5) == 2**24 + 5
     later = make_vec_env(cfg, cfg.env_kwargs(), first_episode=7).reset()

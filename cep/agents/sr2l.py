@@ -201,7 +201,7 @@ class SR2L(SAC):
 
     Only two SAC hooks change: ``_sample_action`` (the scaffold decides what is executed and
     stored) and ``_store_transition`` (the stored reward). Buffer, losses, logging and saving
-    stay SB3's. Train it on a ``DummyVecEnv`` of ``cep/ConfinementEscape-v0`` envs: the scaffold
+    stay SB3's. Train it on a ``DummyVecEnv`` of ``cep/ConfinementEscape-v1`` envs: the scaffold
     reads each env's sensed state.
 
     :param policy: the SAC policy (``"MlpPolicy"``)

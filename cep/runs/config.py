@@ -619,7 +619,7 @@ class Config:
                        "must be a finite number > 0")
 
     def env_kwargs(self) -> dict:
-        """Keyword arguments of ``gymnasium.make("cep/ConfinementEscape-v0")`` (docs/spec.md §4's ratio mapping)."""
+        """Keyword arguments of ``gymnasium.make("cep/ConfinementEscape-v1")`` (docs/spec.md §4's ratio mapping)."""
         env = asdict(self.env)
         vp_max = env.pop("evader_max_speed") / self.speed_ratio
         fraction = env.pop("pursuer_min_speed_fraction")

@@ -105,7 +105,7 @@ class ConfinementEscapeEnv(gym.Env):
 
     ## Arguments
 
-    ``gymnasium.make("cep/ConfinementEscape-v0", **kwargs)``, the defaults the paper's Section V-A:
+    ``gymnasium.make("cep/ConfinementEscape-v1", **kwargs)``, the defaults the paper's Section V-A:
     ``arena="rect200"`` (a preset name, ``{"kind": ..., **params}``, a vertex list or a shapely
     Polygon; see :mod:`cep.arena`), ``n_pursuers=30``, ``evader_max_speed=15``,
     ``pursuer_min_speed=5``, ``pursuer_max_speed=10``, ``evader_sensing_radius=15`` (R_e),
@@ -120,8 +120,10 @@ class ConfinementEscapeEnv(gym.Env):
 
     ## Version History
 
-    * v0, cep 0.3: the default observation is ``"channels"``, the one every training run uses; the paper's Eq.
-      (state) is ``observation="state"`` (before 0.3 it was the default).
+    * v1, cep 0.3: the default observation is ``"channels"``, the one every training run uses; the paper's Eq.
+      (state) is ``observation="state"``. ``gymnasium.make("cep/ConfinementEscape-v0")`` is refused by gymnasium
+      (``DeprecatedEnv``, naming v1): v0's observation is v1's ``observation="state"``.
+    * v0, cep 0.1-0.2: the default observation is Eq. (state), the two sensors summed per ray.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}

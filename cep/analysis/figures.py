@@ -8,16 +8,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cep.agents.policies import Policy  # noqa: E402
-from cep.runs.curve import save_figure  # noqa: E402
-from cep.runs.episodes import Episode, run_episodes  # noqa: E402
-from cep.sim.env import ConfinementEscapeEnv  # noqa: E402
+from cep.agents.policies import Policy
+from cep.runs.curve import save_figure
+from cep.runs.episodes import Episode, run_episodes
+from cep.sim.env import ConfinementEscapeEnv
 from cep.sim.render import write_gif  # noqa: E402
 
 
@@ -45,7 +42,8 @@ def sensor_snapshot(env: ConfinementEscapeEnv, obs: np.ndarray) -> dict:
 
 def escape_sequence(frames: list[np.ndarray], steps: Sequence[int], path: str | Path, title: str) -> Path:
     """Fig. 3: three frames of one episode side by side."""
-    fig, axes = plt.subplots(1, len(steps), figsize=(4.2 * len(steps), 4.4))
+    fig = Figure(figsize=(4.2 * len(steps), 4.4))
+    axes = fig.subplots(1, len(steps))
     for ax, t in zip(np.atleast_1d(axes), steps):
         ax.imshow(frames[min(t, len(frames) - 1)])
         ax.set_title(f"time step = {min(t, len(frames) - 1)}")
@@ -56,7 +54,8 @@ def escape_sequence(frames: list[np.ndarray], steps: Sequence[int], path: str | 
 
 def sensor_figure(snapshot: dict, path: str | Path) -> Path:
     """Fig. 4: the LIDAR levels D_l, boundary levels D_b and the state s against the ray angle."""
-    fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True)
+    fig = Figure(figsize=(7, 6.5))
+    axes = fig.subplots(3, 1, sharex=True)
     for ax, key, label, colour in zip(axes, ("D_l", "D_b", "state"),
                                       ("LIDAR  D_l = K_s z / R_e", "boundary  D_b = K_s (1 - b / R_b)",
                                        "state  s = t_f (W_l D_l + W_b D_b) / (W_l + W_b)"), ("C0", "C1", "C2")):
@@ -100,7 +99,8 @@ def per_block(episodes: Sequence[Episode], block: int = 100) -> tuple[np.ndarray
 
 def monte_carlo_figure(runs: dict[str, Sequence[Episode]], path: str | Path, block: int = 100) -> Path:
     """Fig. 6: mean escape time and mean reward per step, per block of 100 Monte-Carlo episodes."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2)
     for k, (name, episodes) in enumerate(runs.items()):
         times, rewards = per_block(episodes, block)
         x = np.arange(1, len(times) + 1)

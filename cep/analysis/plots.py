@@ -6,21 +6,19 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cep.runs.curve import save_figure  # noqa: E402
-from cep.runs.stats import moving_average  # noqa: E402
+from cep.runs.curve import save_figure
+from cep.runs.stats import moving_average
 
 
 def band_plot(curves: dict[str, list[np.ndarray]], path: str | Path, ylabel: str, title: str,
               window: int = 20, markers: dict[str, float] | None = None, x_every: int = 1) -> Path:
     """Mean and min-max band across seeds of each method's smoothed curve (paper Fig. 5); point k of a
     curve is training episode ``k * x_every`` (1 for per-episode curves, the interval for evaluations)."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    ax = fig.subplots()
     for k, (name, runs) in enumerate(curves.items()):
         n = min(len(r) for r in runs)
         smooth = np.stack([moving_average(r[:n], window) for r in runs])

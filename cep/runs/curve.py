@@ -6,20 +6,18 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cep.runs.stats import moving_average  # noqa: E402
+from cep.runs.stats import moving_average
 
 
 def training_curve(rows: Sequence[dict], path: str | Path, title: str, window: int = 20) -> Path:
     """Reward per step and outcome rates per training episode (rows of ``episodes.csv``)."""
     ep = np.array([r["episode"] for r in rows])
     reward = np.array([r["reward_per_step"] for r in rows])
-    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig = Figure(figsize=(7, 6))
+    axes = fig.subplots(2, 1, sharex=True)
     axes[0].plot(ep, reward, color="0.75", lw=0.8, label="episode")
     axes[0].plot(ep, moving_average(reward, window), color="C0", lw=2, label=f"mean of last {window}")
     axes[0].set_ylabel("reward per step")
@@ -40,8 +38,8 @@ def training_curve(rows: Sequence[dict], path: str | Path, title: str, window: i
 
 
 def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Lay out, write and close a matplotlib figure; returns the path."""
+    """Lay out and write a matplotlib figure; returns the path. The package's figures are ``matplotlib.figure.Figure``
+    objects, never pyplot's: importing or plotting with cep leaves the user's backend and open figures alone."""
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
-    plt.close(fig)
     return Path(path)

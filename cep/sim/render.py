@@ -1,4 +1,4 @@
-"""Frames in the look of the paper's Fig. 3, and episode GIFs; matplotlib (Agg) + imageio, no display.
+"""Frames in the look of the paper's Fig. 3, and episode GIFs; matplotlib's Agg canvas + imageio, no display.
 
 Pursuers are red discs with their sensing circles (solid red when chasing), the evader green with
 its path, its LIDAR range dashed and the LIDAR's hits on pursuers as blue points.
@@ -9,13 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Iterable
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.patches import Circle  # noqa: E402
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import PatchCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 if TYPE_CHECKING:
     from cep.sim.env import ConfinementEscapeEnv
@@ -25,7 +23,9 @@ def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.n
     """An RGB array ``(size_px, size_px, 3)`` of the env's current state; draws into ``ax`` if given."""
     own = ax is None
     if own:
-        fig = plt.figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+        # matplotlib's object API on its Agg canvas: no pyplot, so no backend is chosen for the user's process
+        fig = Figure(figsize=(size_px / 100, size_px / 100), dpi=100)
+        FigureCanvasAgg(fig)
         ax = fig.add_axes([0, 0, 1, 1])
     arena = env.arena
     x, y = arena.polygon.exterior.xy
@@ -60,9 +60,7 @@ def draw_frame(env: "ConfinementEscapeEnv", size_px: int = 480, ax=None) -> np.n
     if not own:
         return None
     fig.canvas.draw()
-    frame = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    plt.close(fig)
-    return frame
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
 
 def write_gif(frames: Iterable[np.ndarray], path: str | Path, fps: int = 10) -> Path:

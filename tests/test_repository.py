@@ -196,7 +196,8 @@ def test_the_number_check_sees_a_number_of_no_cited_file(tmp_path):
 
 def test_the_deviation_count_of_the_readme_and_of_the_page_is_the_table_of_the_page():
     page = (ROOT / "docs" / "deviations.md").read_text()
-    rows = [line for line in page.split("## Readings")[0].splitlines() if re.match(r"\| \d+ \|", line)]
+    first = tables(page.splitlines())[0]  # the deviations; the re-measured rows quoted below it repeat numbers
+    rows = [line for line in first if re.match(r"\| \d+ \|", line)]
     assert [int(line.split("|")[1]) for line in rows] == list(range(1, len(rows) + 1))
     assert f"in the **{len(rows)}** config values" in page
     assert f"deviates from the paper in {len(rows)} places" in (ROOT / "README.md").read_text()

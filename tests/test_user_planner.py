@@ -62,3 +62,33 @@ def test_a_planner_of_ones_own_module_trains_sr2l_and_is_evaluated_without_editi
     alone = json.loads((tmp_path / "runs" / "gap_alone" / "evaluation.json").read_text())
     assert deployed["metrics"]["mean_takeover_rate"] > 0 and alone["policy"] == "widest_gap"
     assert (tmp_path / "runs" / "gap_gif" / "episode.gif").stat().st_size > 1000
+
+
+class Refusing:
+    """A user's plug-in whose constructor raises, by an argument or not."""
+
+    def __init__(self, path: str = "here", level: int = 1):
+        if level > 1:
+            raise FileNotFoundError(f"path={path} does not exist")
+        raise RuntimeError("the license server is down")
+
+
+def test_a_plug_in_constructor_that_raises_is_refused_in_one_line_by_its_key():
+    from cep.sim import plugins
+    from cep.sim.checks import ParameterError
+
+    target = f"{__name__}.Refusing"
+    with pytest.raises(ParameterError, match=r"^planner.path='/no': .*Refusing refused it: FileNotFoundError: "
+                                             r"path=/no does not exist$"):
+        plugins.build({"_target_": target, "path": "/no", "level": 2}, "planner")
+    with pytest.raises(ParameterError, match=r"^planner._target_=.*Refusing refused it: RuntimeError: the licen"):
+        plugins.build({"_target_": target}, "planner")
+
+
+@pytest.mark.slow
+def test_a_shipped_plug_in_that_refuses_its_value_ends_the_command_in_one_line():
+    done = subprocess.run([sys.executable, "-m", "cep.evaluate", "agent=planner", "pursuit=learned",
+                           "pursuit.model=/nonexistent"], capture_output=True, text=True)
+    assert done.returncode != 0 and "Traceback" not in done.stderr + done.stdout
+    assert (done.stderr + done.stdout).strip().splitlines()[-1].startswith(
+        "cep: config error: pursuit.model='/nonexistent': cep.agents.learned_pursuit.LearnedPursuit refused it")

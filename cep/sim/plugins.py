@@ -32,7 +32,8 @@ def locate(path: str, key: str) -> Any:
 
 def build(spec: Mapping, key: str) -> Any:
     """The object ``spec`` describes; a ParameterError named ``<key>.<argument>`` (or ``<key>._target_``) for the
-    target that cannot be imported, an argument it does not take or a value it refuses."""
+    target that cannot be imported, an argument it does not take, a value it refuses or any other error its
+    constructor raises (:func:`refused`)."""
     if not (isinstance(spec, Mapping) and isinstance(spec.get("_target_"), str)):
         raise ParameterError(f"{key}._target_", spec.get("_target_") if isinstance(spec, Mapping) else spec,
                              "names the class or function to build (a config of its group)")
@@ -47,6 +48,20 @@ def build(spec: Mapping, key: str) -> Any:
         raise ParameterError(f"{key}.{err.name}", err.value, err.allowed) from None
     except TypeError as err:
         unexpected = re.search(r"unexpected keyword argument '(\w+)'", str(err))
-        name = unexpected.group(1) if unexpected else "_target_"
-        raise ParameterError(f"{key}.{name}", kwargs.get(name, spec["_target_"]),
-                             f"{spec['_target_']} does not take it: {err}") from None
+        if unexpected or not kwargs:
+            name = unexpected.group(1) if unexpected else "_target_"
+            raise ParameterError(f"{key}.{name}", kwargs.get(name, spec["_target_"]),
+                                 f"{spec['_target_']} does not take it: {err}") from None
+        raise refused(spec, kwargs, key, err) from None
+    except Exception as err:  # a constructor's own refusal (a user's plug-in's too): one line, by its key
+        raise refused(spec, kwargs, key, err) from None
+
+
+def refused(spec: Mapping, kwargs: dict, key: str, err: Exception) -> ParameterError:
+    """The ParameterError for a constructor that raised ``err``: named by the first argument its message names
+    (``model=...`` or ``'model'``), else by ``<key>._target_``."""
+    message = f"{spec['_target_']} refused it: {type(err).__name__}: {err}"
+    for name, value in kwargs.items():
+        if re.search(rf"\b{re.escape(name)}\b", str(err)):
+            return ParameterError(f"{key}.{name}", value, message)
+    return ParameterError(f"{key}._target_", spec["_target_"], message)

@@ -120,6 +120,29 @@ def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch, smoke):
     assert done["train"]["episodes"] == 3 and done["train"]["num_timesteps"] > state["num_timesteps"]
 
 
+def test_sigterm_saves_a_checkpoint_says_how_to_resume_and_leaves_the_handler_as_it_was(tmp_path, monkeypatch,
+                                                                                      smoke):
+    import os
+    import signal
+
+    class Terminating(callbacks_mod.EpisodeLogger):
+        def end_episode(self, info):
+            super().end_episode(info)
+            if len(self.rows) == 2:
+                os.kill(os.getpid(), signal.SIGTERM)  # as SLURM sends it before a preemption or the time limit
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(train_mod, "EpisodeLogger", Terminating)
+    with pytest.raises(Interrupted, match=rf"^terminated \(SIGTERM\) after 2 episodes; checkpoint saved. Continue "
+                                          rf"with: python -m cep.train resume={tmp_path}$") as stopped:
+        train(smoke("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
+    assert stopped.value.exit_code == 143 and signal.getsignal(signal.SIGTERM) is before
+    _, state = latest_checkpoint(tmp_path)
+    assert state["episodes"] == 2
+    monkeypatch.undo()
+    assert train(smoke("train.episodes=3"), tmp_path)["train"]["episodes"] == 3
+
+
 @pytest.mark.slow
 def test_joblib_multirun_of_two_agents_and_two_seeds(tmp_path, root):
     proc = subprocess.run([sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", "seed=0,1",

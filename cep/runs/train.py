@@ -20,10 +20,13 @@ and ``selection.csv`` the validations (:mod:`cep.runs.selection`).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import shutil
+import signal
 import sys
+import threading
 import time
 import warnings
 from dataclasses import replace
@@ -58,7 +61,34 @@ DISTIL_DIR = "distil"
 
 
 class Interrupted(Exception):
-    """Training stopped by Ctrl-C after its checkpoint was saved."""
+    """Training stopped by Ctrl-C (SIGINT) or SIGTERM after its checkpoint was saved; ``exit_code`` 128 + the
+    signal's number, as a shell reports it."""
+
+    def __init__(self, message: str, exit_code: int = 130):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+class _Terminated(KeyboardInterrupt):
+    """SIGTERM (what SLURM sends before it preempts or times out a job) raised where Ctrl-C would be."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """Within the block SIGTERM stops training as Ctrl-C does: a checkpoint, then the line that says how to resume.
+    Only the main thread can own a signal handler; elsewhere (a launcher's worker thread) the default stays."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def terminate(signum, frame):
+        raise _Terminated
+
+    previous = signal.signal(signal.SIGTERM, terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def make_vec_env(cfg: TrainRun, env_kwargs: dict, first_episode: int = 0):
@@ -219,13 +249,16 @@ def _learn(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
     callback = EpisodeLogger(cfg, run_dir, rows, evals, env_kwargs, start - sum(earlier), checkpoint=checkpoint,
                              selection=selection)
     try:
-        # the episode budget stops training; the step budget is only an upper bound
-        model.learn(total_timesteps=(cfg.train.episodes - len(rows)) * cfg.env.t_max * cfg.train.n_envs + 1,
-                    callback=callback, reset_num_timesteps=not resuming, log_interval=10**9)
-    except KeyboardInterrupt:
+        with _sigterm_as_interrupt():
+            # the episode budget stops training; the step budget is only an upper bound
+            model.learn(total_timesteps=(cfg.train.episodes - len(rows)) * cfg.env.t_max * cfg.train.n_envs + 1,
+                        callback=callback, reset_num_timesteps=not resuming, log_interval=10**9)
+    except KeyboardInterrupt as err:
         checkpoint(model)
-        raise Interrupted(f"interrupted after {len(rows)} episodes; checkpoint saved. "
-                          f"Continue with: python -m cep.train resume={run_dir}") from None
+        terminated = isinstance(err, _Terminated)
+        raise Interrupted(f"{'terminated (SIGTERM)' if terminated else 'interrupted'} after {len(rows)} episodes; "
+                          f"checkpoint saved. Continue with: python -m cep.train resume={run_dir}",
+                          128 + signal.SIGTERM if terminated else 130) from None
     _last_update(model)
     callback.finish()
     wall, walls = time.perf_counter() - start, segments()
@@ -351,7 +384,7 @@ def _task(cfg: TrainRun, hydra_cfg) -> float:
         metrics = train(cfg, run_dir)
     except Interrupted as err:
         print(f"cep: {err}", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(err.exit_code)
     return metrics["metrics"]["escape_rate"]
 
 

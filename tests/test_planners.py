@@ -177,7 +177,11 @@ def test_a_rollout_asks_the_planner_once_per_predicted_step_after_the_first_and_
 
 
 @pytest.mark.parametrize("planner", [PotentialField(), StraightToBoundary(), HeadingSearch(headings=8, steps=3),
-                                     Noisy(PotentialField(), p=0.5, seed=3)], ids=lambda p: p.name)
+                                     Noisy(PotentialField(), p=0.5, seed=3),
+                                     # seeds a float64 cannot hold: the compiled planner must still draw Python's
+                                     Noisy(PotentialField(), p=0.5, seed=2**53 + 1, name="noisy_2^53+1"),
+                                     Noisy(PotentialField(), p=0.5, seed=2**63 - 1, name="noisy_2^63-1")],
+                         ids=lambda p: p.name)
 def test_every_compiled_planner_is_its_own_action_inside_the_lookahead(planner, make_env):
     env = make_env(n_pursuers=30).unwrapped
     for seed in range(6):
@@ -223,3 +227,11 @@ def test_the_planners_refuse_bad_values_by_name():
         Noisy(3)
     with pytest.raises(ValueError, match="heading search predicts with the arena"):
         HeadingSearch().action(Sensed(0, np.zeros(2), np.zeros((0, 2)), np.zeros((0, 2)), 1.0, np.ones(2)))
+
+
+def test_a_seed_above_2_53_is_carried_exactly_into_the_compiled_planner():
+    from cep.agents.planner.kernels import seed_of_words, seed_words
+
+    for seed in (0, 3, 2**53 + 1, 2**62 + 12345, 2**63 - 1):
+        assert int(seed_of_words(*seed_words(seed))) == seed
+    assert float(2**53 + 1) == float(2**53)  # what one float64 param did to such a seed

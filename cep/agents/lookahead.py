@@ -27,6 +27,10 @@ from cep.agents.planner.kernels import (RolloutModel, model_of, planner_directio
 from cep.sim.geometry import Boundary
 from cep.sim.types import RewardParams, Sensed
 
+# The kernels' planners are inlined into this file's compiled functions, whose numba cache is keyed on this file
+# alone: a change to a kernel's code or its params' layout (NOISY's seed in two words, kernels.seed_words) must
+# also change this file, or an installed cache keeps playing the old kernels.
+
 
 class Comparison(NamedTuple):
     """The scaffold's inputs for one env and step (:func:`compare_with_planner`)."""

@@ -160,6 +160,18 @@ def _mix(h):
     return h ^ (h >> np.uint64(31))
 
 
+def seed_words(seed: int) -> tuple[float, float]:
+    """A seed in [0, 2^63) as two float64 params, its high and low 32 bits: a float64 holds integers exactly only to
+    2^53, so one param would round a larger seed and the compiled planner would draw other actions than Python's."""
+    return float(seed >> 32), float(seed & 0xFFFFFFFF)
+
+
+@njit(cache=True, inline="always")
+def seed_of_words(high, low):
+    """The seed :func:`seed_words` split, exactly."""
+    return (np.uint64(high) << np.uint64(32)) | np.uint64(low)
+
+
 @njit(cache=True)
 def state_uniforms(seed, t, x, y):
     """Three uniforms in [0, 1) that are a fixed function of (seed, t, the evader's position): the same state always
@@ -192,14 +204,15 @@ def _base_direction(kind, params, t, evader, pursuers, velocities, boundary_dist
 @njit(cache=True, inline="always")
 def planner_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model):
     """The action (float64) of the compiled planner ``kind`` with ``params`` in the situation given. NOISY's params:
-    the probability of a uniform action, the seed, the base planner's kind, then the base planner's params."""
+    the probability of a uniform action, the seed's high and low 32 bits (:func:`seed_words`), the base planner's
+    kind, then the base planner's params."""
     if kind == POTENTIAL_FIELD:
         return direction(evader, pursuers, boundary_point, params[0], params[1])
     if kind == NOISY:
-        u = state_uniforms(int(params[1]), t, evader[0], evader[1])
+        u = state_uniforms(seed_of_words(params[1], params[2]), t, evader[0], evader[1])
         if u[0] < params[0]:
             return 2.0 * u[1] - 1.0, 2.0 * u[2] - 1.0
-        return _base_direction(int(params[2]), params[3:], t, evader, pursuers, velocities, boundary_distance,
+        return _base_direction(int(params[3]), params[4:], t, evader, pursuers, velocities, boundary_distance,
                                boundary_point, model)
     return _base_direction(kind, params, t, evader, pursuers, velocities, boundary_distance, boundary_point, model)
 

@@ -38,12 +38,12 @@ class Noisy:
 
     @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel | None:
-        from cep.agents.planner.kernels import NOISY
+        from cep.agents.planner.kernels import NOISY, seed_words
 
         base = kernel_of(self.base)
         if base is None or base.kind == NOISY:
             return None
-        return PlannerKernel(NOISY, np.concatenate([[self.p, self.seed, base.kind], base.params]))
+        return PlannerKernel(NOISY, np.concatenate([[self.p, *seed_words(self.seed), base.kind], base.params]))
 
     def action(self, sensed: Sensed) -> np.ndarray:
         from cep.agents.planner.kernels import state_uniforms

@@ -76,3 +76,24 @@ def test_every_package_of_cep_ships_in_the_wheel(root):
     listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
     found = {".".join(p.parent.relative_to(PACKAGE.parent).parts) for p in PACKAGE.rglob("__init__.py")}
     assert found | {"cep.conf"} == listed
+
+
+def test_the_public_surface_is_cep_all_loaded_lazily():
+    import subprocess
+    import sys
+
+    probe = ("import sys, cep\n"
+             "print([m for m in ('torch', 'stable_baselines3', 'pymunk', 'numba') if m in sys.modules])\n"
+             "print(sorted(cep.__all__))\n"
+             "print(cep.SR2L.__module__, cep.Planner.__module__, cep.load_policy.__module__)")
+    heavy, names, modules = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                                           check=True).stdout.splitlines()
+    assert heavy == "[]"  # import cep loads none of the heavy libraries
+    for name in ("ENV_ID", "parallel_env", "ConfinementEscapeEnv", "Planner", "PursuitStrategy", "SR2L", "Scaffold",
+                 "load_policy"):
+        assert f"'{name}'" in names
+    assert modules == "cep.agents.sr2l cep.agents.planner.base cep.agents.policies"
+    import cep
+
+    internal = ("sim", "agents", "runs", "analysis", "evaluate", "train", "rollout", "train_pursuers")
+    assert not [n for n in vars(cep) if not n.startswith("_") and n not in cep.__all__ and n not in internal]

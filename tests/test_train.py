@@ -218,3 +218,27 @@ def test_a_long_horizon_run_trains_on_table_cells_with_the_horizon_penalty(tmp_p
         venv.reset()
         pursuers.add(venv.envs[0].unwrapped.n_pursuers)
     assert len(pursuers) > 1 and pursuers <= {10, 20, 30, 40, 50}
+
+
+def test_a_full_disk_at_a_checkpoint_ends_in_one_line_naming_the_path_and_the_checkpoint_to_resume(tmp_path,
+                                                                                                  monkeypatch, smoke):
+    import errno
+
+    real, calls = train_mod.save_checkpoint, []
+
+    def full_disk(model, run_dir, *args, **kwargs):
+        calls.append(run_dir)
+        if len(calls) == 2:  # the second checkpoint finds the disk full
+            raise OSError(errno.ENOSPC, "No space left on device", str(run_dir / "checkpoints" / "next"))
+        return real(model, run_dir, *args, **kwargs)
+
+    monkeypatch.setattr(train_mod, "save_checkpoint", full_disk)
+    with pytest.raises(Interrupted) as stopped:
+        train(smoke("train.episodes=4", "train.checkpoint_every=1"), tmp_path)
+    kept, state = latest_checkpoint(tmp_path)
+    assert str(stopped.value) == (f"could not write {tmp_path / 'checkpoints' / 'next'}: No space left on device; the "
+                                  f"last complete checkpoint, {kept}, is kept. Continue with: python -m cep.train "
+                                  f"resume={tmp_path}")
+    assert stopped.value.exit_code == 1 and state["episodes"] == 1
+    monkeypatch.undo()
+    assert train(smoke("train.episodes=4"), tmp_path)["train"]["episodes"] == 4

@@ -155,10 +155,29 @@ def _attach_logger(model, run_dir: Path) -> None:
 
 
 def train(cfg: TrainRun, run_dir: str | Path) -> dict:
-    """Train (or, for agent=planner, only evaluate) in ``run_dir``; returns and writes ``metrics.json``."""
+    """Train (or, for agent=planner, only evaluate) in ``run_dir``; returns and writes ``metrics.json``. A file that
+    cannot be written (a full disk, a read-only folder) stops it with :class:`Interrupted`, whose line names the path,
+    the error and the last complete checkpoint to resume from."""
+    try:
+        return _train(cfg, Path(run_dir))
+    except OSError as err:
+        raise Interrupted(_write_failure(err, Path(run_dir)), 1) from None
+
+
+def _write_failure(err: OSError, run_dir: Path) -> str:
+    """The one line for a training stopped by ``err``: what failed, and what is kept."""
+    where = f"{err.filename}: " if err.filename else ""
+    try:
+        kept = f"the last complete checkpoint, {latest_checkpoint(run_dir)[0]}, is kept. Continue with: " \
+               f"python -m cep.train resume={run_dir}"
+    except (ConfigError, OSError):
+        kept = "no complete checkpoint was written yet: the run starts again"
+    return f"could not write {where}{err.strerror or err}; {kept}"
+
+
+def _train(cfg: TrainRun, run_dir: Path) -> dict:
     import torch
 
-    run_dir = Path(run_dir)
     finished = _finished_metrics(cfg, run_dir)
     if finished is not None:
         log.info("%s already holds a finished run (metrics.json): skipping", run_dir)

@@ -7,6 +7,16 @@ theme:
   features:
     - navigation.sections
     - content.code.copy
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            docstring_style: sphinx
+            show_source: false
+            show_signature_annotations: true
+            separate_signature: true
 markdown_extensions:
   - tables
   - admonition
@@ -32,5 +42,6 @@ nav:
       - Long horizon: results/long-horizon.md
       - Ablations: results/ablations.md
       - Speed: results/speed.md
+  - API reference: api.md
   - Architecture: architecture.md
   - Developing: developing.md

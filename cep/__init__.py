@@ -38,7 +38,8 @@ __all__ = ["ENV_ID", "parallel_env", *_LAZY, "__version__"]
 
 
 def parallel_env(**kwargs):
-    """The multi-agent game, a PettingZoo ParallelEnv over the same simulator (:mod:`cep.sim.parallel`)."""
+    """The multi-agent game, a PettingZoo ParallelEnv over the same simulator (:mod:`cep.sim.parallel`); it needs
+    the ``pursuers`` extra (pettingzoo), and says so in one line without it."""
     from cep.sim.parallel import parallel_env as make
 
     return make(**kwargs)

@@ -63,6 +63,9 @@ def seed_interval(scores: np.ndarray, reps: int = 10_000, seed: int = 0) -> tupl
     """(mean, low, high): the mean over every seed and cell of a (seeds, cells) score matrix, with rliable's 95%
     stratified bootstrap interval: the seeds (runs) resampled within each cell (stratum), so it is an interval over
     runs and cells, not over the seeds' means (one seed: the interval is the point)."""
+    from cep.sim.extras import require
+
+    require("rliable", "the headline's interval (rliable's stratified bootstrap)")
     from rliable import library as rly
     from rliable import metrics
 

@@ -32,6 +32,7 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import cep.conf
 from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
+from cep.sim.extras import install_line
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks, plugins
@@ -1012,8 +1013,11 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
                            f"cannot parse this override: {str(parse).strip().splitlines()[0]}")
     if isinstance(err, MissingConfigException) and err.options is not None and err.missing_cfg_file:
         group = err.missing_cfg_file.rpartition("/")[0] or err.missing_cfg_file
-        return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
-                           f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
+        value = typed.get(group, err.missing_cfg_file.rpartition("/")[2])
+        if group == "hydra/launcher" and str(value).startswith("submitit"):  # the launcher of an extra not installed
+            return ConfigError(group, value, f"the submitit launchers come with the 'cluster' extra: "
+                               f"{install_line('cluster')}; installed: {', '.join(err.options)}")
+        return ConfigError(group, value, f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
     cause = err.__cause__
     in_file = re.match(r"In '([\w/]+)/(\w+)': (.*)", first)  # an option of a group that cannot compose here
     if in_file and in_file.group(1) in _groups():

@@ -60,9 +60,10 @@ class _SeededVecEnv:
 
 def pursuer_vec_env(cfg: PursuersRun, evader, env_kwargs: dict):
     """Every pursuer of ``learn.n_envs`` games as one SB3 vector env (one slot per pursuer and game)."""
-    import supersuit as ss
-
+    from cep.sim.extras import require
     from cep.sim.parallel import parallel_env
+
+    ss = require("supersuit", "python -m cep.train_pursuers")
 
     learn = cfg.learn
     game = parallel_env(evader=evader, pursuer_rays=learn.pursuer_rays, closing_weight=learn.closing_weight,

@@ -27,12 +27,14 @@ from typing import Any, Sequence
 import numpy as np
 from gymnasium import spaces
 from numba import njit
-from pettingzoo import ParallelEnv
 
 from cep.sim import checks
 from cep.sim.env import ConfinementEscapeEnv
+from cep.sim.extras import require
 from cep.sim.geometry import ray_directions, ray_ranges
 from cep.sim.pursuit import Commanded, pursuit_strategy
+
+ParallelEnv = require("pettingzoo", "cep.parallel_env (the PettingZoo game)").ParallelEnv
 
 EVADER = "evader"
 

@@ -21,7 +21,8 @@ except MissingExtra as err:
 
 @pytest.mark.parametrize("hidden, use, line", [
     ("pettingzoo", "cep.parallel_env()",
-     'cep.parallel_env (the PettingZoo game) needs pettingzoo, of the \'pursuers\' extra: pip install -e ".[pursuers]"'),
+     "cep.parallel_env (the PettingZoo game) needs pettingzoo, of the 'pursuers' extra: "
+     'pip install -e ".[pursuers]"'),
     ("rliable", "from cep.analysis.significance import seed_interval; seed_interval([[1.0, 2.0], [3.0, 4.0]])",
      "the headline's interval (rliable's stratified bootstrap) needs rliable, of the 'analysis' extra"),
     ("supersuit", "from cep.runs.train_pursuers import pursuer_vec_env; pursuer_vec_env(None, None, {})",

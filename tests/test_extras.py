@@ -41,12 +41,12 @@ def test_the_core_install_trains_and_evaluates_without_any_extra():
     assert out.stdout.strip() == "core imports", out.stderr[-2000:]
 
 
-def test_a_submitit_launcher_without_the_cluster_extra_names_it():
-    from cep.runs.config import ConfigError, _hydra_error
-    from hydra.errors import MissingConfigException
-
-    err = MissingConfigException("missing", "hydra/launcher/submitit_slurm", ["basic", "joblib"])
-    found = _hydra_error(err, ["hydra/launcher=submitit_slurm"])
-    assert isinstance(found, ConfigError) and str(found).startswith(
-        "hydra/launcher='submitit_slurm': the submitit launchers come with the 'cluster' extra: "
-        'pip install -e ".[cluster]"')
+@pytest.mark.parametrize("launcher", ["slurm", "local_cluster", "submitit_slurm"])
+def test_a_submitit_launcher_without_the_cluster_extra_names_it(launcher):
+    use = (f"from cep.runs.evaluate import check_command\n"
+           f"try:\n    check_command(['agent=planner', 'hydra/launcher={launcher}'], multirun=True)\n"
+           f"except Exception as err:\n    print('refused:', err)")
+    out = subprocess.run([sys.executable, "-c", PROBE, "hydra_plugins.hydra_submitit_launcher", use],
+                         capture_output=True, text=True).stdout
+    assert out.startswith(f"refused: hydra/launcher='{launcher}': the submitit launchers come with the 'cluster' "
+                          'extra: pip install -e ".[cluster]"'), out

@@ -1011,13 +1011,13 @@ def _hydra_error(err: Exception, overrides: Sequence[str]) -> ConfigError:
         key = key.lstrip("+~")
         return ConfigError(key or "overrides", value if key else parse.override,
                            f"cannot parse this override: {str(parse).strip().splitlines()[0]}")
+    if isinstance(err, MissingConfigException) and "hydra/launcher/submitit" in text:  # cep's slurm, local_cluster
+        return ConfigError("hydra/launcher", typed.get("hydra/launcher", "submitit"), "the submitit launchers come "
+                           f"with the 'cluster' extra: {install_line('cluster')}")
     if isinstance(err, MissingConfigException) and err.options is not None and err.missing_cfg_file:
         group = err.missing_cfg_file.rpartition("/")[0] or err.missing_cfg_file
-        value = typed.get(group, err.missing_cfg_file.rpartition("/")[2])
-        if group == "hydra/launcher" and str(value).startswith("submitit"):  # the launcher of an extra not installed
-            return ConfigError(group, value, f"the submitit launchers come with the 'cluster' extra: "
-                               f"{install_line('cluster')}; installed: {', '.join(err.options)}")
-        return ConfigError(group, value, f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
+        return ConfigError(group, typed.get(group, err.missing_cfg_file.rpartition("/")[2]),
+                           f"must be one of {', '.join(err.options)} (the files of conf/{group}/)")
     cause = err.__cause__
     in_file = re.match(r"In '([\w/]+)/(\w+)': (.*)", first)  # an option of a group that cannot compose here
     if in_file and in_file.group(1) in _groups():

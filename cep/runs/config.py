@@ -32,13 +32,13 @@ from typing import Any, Callable, List, Mapping, Optional, Sequence
 import cep.conf
 from cep.agents.policies import SR2L_MODES, file_version
 from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
-from cep.sim.extras import install_line
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks, plugins
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
+from cep.sim.extras import install_line
 from cep.sim.pursuit import pursuit_strategy
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 

@@ -65,3 +65,24 @@ def test_a_model_outside_its_run_folder_or_a_damaged_one_is_one_line(untrained_r
         assert err.value.code == 2
         lines = capsys.readouterr().err.strip().splitlines()
         assert message in lines[-1] and "Traceback" not in "\n".join(lines)
+
+
+class Still:
+    """A user's own planner: never moves (so the episode times out or ends in a capture, never escapes)."""
+
+    name = "still"
+
+    def action(self, sensed):
+        import numpy as np
+
+        return np.zeros(2, dtype=np.float32)
+
+
+@pytest.mark.parametrize("how", ["class path", "config file"])
+def test_the_planner_played_may_be_one_of_ones_own(how, tmp_path):
+    target = f"{__name__}.Still"
+    spec = tmp_path / "still.yaml"
+    spec.write_text(f"_target_: {target}\n")
+    outcome = main(["--planner", target if how == "class path" else str(spec), "--pursuers", "3", "--seed", "1",
+                    "--env", "t_max=20", "--out", str(tmp_path / "gif")])
+    assert not outcome["escaped"] and outcome["steps"] == 20 and (tmp_path / "gif" / "episode.gif").is_file()

@@ -32,7 +32,7 @@ def test_the_page_holds_the_module_the_config_and_the_commands():
     assert set(examples) == {"my_planners.py", "my_conf/planner/widest_gap.yaml", "commands"}
     assert 25 <= len(examples["my_planners.py"].splitlines()) <= 40  # the ~30 lines the page promises
     assert [c.split()[2] if c.startswith("python") else c.split()[0] for c in commands(examples["commands"])] == [
-        "export", "cep.train", "cep.evaluate", "cep.evaluate", "cep.rollout"]
+        "export", "cep.train", "cep.evaluate", "cep.evaluate", "cep.rollout", "cep.rollout"]
 
 
 @pytest.mark.slow
@@ -49,6 +49,7 @@ def test_a_planner_of_ones_own_module_trains_sr2l_and_is_evaluated_without_editi
     done = subprocess.run(["bash", "-c", script.replace("python ", shlex.quote(sys.executable) + " ")], cwd=tmp_path,
                           env=env, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
+    assert list((tmp_path / "runs" / "gap_alone_gif").glob("*.gif"))  # cep.rollout played the user's planner
     trained = json.loads((tmp_path / "runs" / "gap" / "metrics.json").read_text())
     assert trained["policy"] == "sr2l" and trained["train"]["episodes"] == 3
     from cep.runs.config import load_run_config

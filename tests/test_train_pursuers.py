@@ -67,6 +67,10 @@ def test_the_learned_strategy_commands_each_pursuer_within_its_limit(learned, ma
         assert np.all(speeds <= env.pursuer_speed_range[1] * (1 + 1e-9)) and np.any(speeds > 0)
     with pytest.raises(ValueError, match="neither a run folder of cep.train_pursuers nor its model.zip"):
         LearnedPursuit("/nowhere")
+    rays = LearnedPursuit(str(learned[0])).pursuer_rays
+    with pytest.raises(ValueError, match=rf"^pursuer_rays={rays + 1}: the model observes {3 * rays + 3} values, "
+                                         rf"which is pursuer_rays={rays} "):
+        LearnedPursuit(str(learned[0]), pursuer_rays=rays + 1)  # the policy would read garbage
 
 
 def test_the_learned_strategy_commands_exactly_what_ppo_predict_gives(learned, make_env, monkeypatch):

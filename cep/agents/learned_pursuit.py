@@ -11,7 +11,7 @@ import numpy as np
 
 from cep.agents.policies import file_version
 from cep.sim.geometry import ray_directions
-from cep.sim.parallel import pursuer_observations
+from cep.sim.parallel import pursuer_observation_size, pursuer_observations
 
 
 @functools.lru_cache(maxsize=4)
@@ -34,6 +34,10 @@ class LearnedPursuit:
         if not self.zip.is_file():
             raise ValueError(f"model={model}: neither a run folder of cep.train_pursuers nor its model.zip")
         self.pursuer_rays, self.name = int(pursuer_rays), name
+        observed = self.policy.observation_space.shape[0]
+        if observed != pursuer_observation_size(self.pursuer_rays):  # the policy would read garbage, or fail
+            raise ValueError(f"pursuer_rays={pursuer_rays}: the model observes {observed} values, which is "
+                             f"pursuer_rays={(observed - 3) // 3} (3 values a ray and 3 more)")
         self._directions = ray_directions(self.pursuer_rays)
         self._model = None
 

@@ -39,6 +39,12 @@ ParallelEnv = require("pettingzoo", "cep.parallel_env (the PettingZoo game)").Pa
 EVADER = "evader"
 
 
+def pursuer_observation_size(rays: int) -> int:
+    """A pursuer's observation: three values a ray (:func:`pursuer_observations`), then the evader's bearing (two) and
+    the time left."""
+    return 3 * rays + 3
+
+
 def pursuer_name(i: int) -> str:
     return f"pursuer_{i}"
 
@@ -86,7 +92,7 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
     def observation_space(self, agent: str) -> spaces.Space:
         """The agent's observation space: the same object at every call (PettingZoo seeds it)."""
         if agent not in self._observation_spaces:
-            n = self.pursuer_rays
+            n = self.pursuer_rays  # pursuer_observation_size(n) values
             low = np.concatenate([np.zeros(3 * n), [-1.0, -1.0, 0.0]]).astype(np.float32)
             high = np.concatenate([np.ones(3 * n), [1.0, 1.0, 0.5]]).astype(np.float32)
             self._observation_spaces[agent] = self.env.observation_space if agent == EVADER else spaces.Box(

@@ -25,7 +25,7 @@ from cep.agents.buffers import buffer_seed, seeded_buffer
 from cep.agents.counterfactual import (Estimate, SideNStepReplayBuffer, SideReplayBuffer, counterfactual_actions,
                                        counterfactual_label)
 from cep.agents.lookahead import compare_with_planner
-from cep.agents.planner import PotentialField
+from cep.agents.planner import Planner, PotentialField
 from cep.sim import checks
 from cep.sim.env import ConfinementEscapeEnv
 from cep.sim.reward import predict_step
@@ -163,7 +163,7 @@ def actor_acts(choice: ScaffoldChoice, actor_action: np.ndarray, alone: np.ndarr
 CriticValues = Callable[..., list]
 
 
-def scaffold_step(envs: Sequence[ConfinementEscapeEnv], actor_action: np.ndarray, planner: PotentialField,
+def scaffold_step(envs: Sequence[ConfinementEscapeEnv], actor_action: np.ndarray, planner: Planner,
                   scaffold: Scaffold, obs: np.ndarray | None = None,
                   critic_values: CriticValues | None = None) -> ScaffoldChoice:
     """Algorithm 1's decision for one batch of actor actions, one per (unwrapped) env.
@@ -214,7 +214,7 @@ class SR2L(SAC):
         cep's values there (a run's defaults), the rest to SB3's
     """
 
-    def __init__(self, policy, env, scaffold: Scaffold | None = None, planner: PotentialField | None = None,
+    def __init__(self, policy, env, scaffold: Scaffold | None = None, planner: Planner | None = None,
                  capture_penalty: Callable[[int], float] | None = None, **kwargs):
         kwargs = {**SAC_DEFAULTS, **kwargs}
         self.scaffold = (scaffold or Scaffold()).check()

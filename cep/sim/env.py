@@ -81,7 +81,7 @@ class ConfinementEscapeEnv(gym.Env):
     ``R_e``) when the action was chosen, ``W_i = max(0, 1 - d_i / R_e)``, ``r_d = sum_i W_i
     (V_rel,i^max dt - (d_i^{t+1} - d_i^t))``, ``r_b = Ve_max dt - (d_b^t - d_b^{t+1})`` with the
     signed boundary distance. Optional ``escape_bonus`` and ``capture_penalty`` (default 0). See
-    :mod:`cep.reward`.
+    :mod:`cep.sim.reward`.
 
     ## Starting State
 
@@ -107,7 +107,7 @@ class ConfinementEscapeEnv(gym.Env):
 
     ``gymnasium.make("cep/ConfinementEscape-v1", **kwargs)``, the defaults the paper's Section V-A:
     ``arena="rect200"`` (a preset name, ``{"kind": ..., **params}``, a vertex list or a shapely
-    Polygon; see :mod:`cep.arena`), ``n_pursuers=30``, ``evader_max_speed=15``,
+    Polygon; see :mod:`cep.sim.arena`), ``n_pursuers=30``, ``evader_max_speed=15``,
     ``pursuer_min_speed=5``, ``pursuer_max_speed=10``, ``evader_sensing_radius=15`` (R_e),
     ``pursuer_sensing_radius=10`` (R_p), ``pursuer_sensing_radius_min=None`` (= R_p),
     ``dt=0.1``, ``t_max=300``, ``capture_radius=1``, ``pursuer_radius=1``, ``n_rays=72``

@@ -1,2 +1,2 @@
-# SR2L: SAC with the potential-field scaffold of Algorithm 1 (see agent.scaffold in cep/config.py).
+# SR2L: SAC with a planner as its scaffold (Algorithm 1; the keys of agent.scaffold: cep/agents/sr2l.py, Scaffold).
 name: sr2l

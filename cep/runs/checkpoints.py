@@ -107,14 +107,6 @@ def _prune(root: Path, keep: Path) -> None:
         shutil.rmtree(part, ignore_errors=True)
 
 
-def _valid(ckpt: Path) -> bool:
-    try:
-        verify(ckpt)
-        return True
-    except BadCheckpoint:
-        return False
-
-
 def verify(ckpt: Path) -> dict:
     """The state of a complete, intact checkpoint; :class:`BadCheckpoint` saying what is wrong otherwise."""
     try:

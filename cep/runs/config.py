@@ -582,7 +582,7 @@ class Config:
         """The first of ``keys`` set away from its default (the one the user most likely changed), else the first."""
         default = type(self)()
         for key in keys:
-            if _get(self, key) != _get(default, key):
+            if dotted_get(self, key) != dotted_get(default, key):
                 return key
         return keys[0]
 
@@ -592,7 +592,7 @@ class Config:
         env = self.env
         vp_max, dt, radius = env.evader_max_speed / self.speed_ratio, env.dt, env.pursuer_radius
         key = self._blame(_SPEED_KEYS)
-        value = _get(self, key)
+        value = dotted_get(self, key)
         checks.require(math.isfinite(vp_max) and vp_max > 0, key, value,
                        f"the pursuers' top speed Vp_max = env.evader_max_speed / speed_ratio = {vp_max:g} m/s must be "
                        "a finite number > 0")
@@ -611,11 +611,12 @@ class Config:
             key = self._blame(("env.evader_max_speed", "env.dt"))
             bound = (f"<= {MAX_EVADER_STEP / dt:.6g} m/s" if key == "env.evader_max_speed" else
                      f"<= {MAX_EVADER_STEP / env.evader_max_speed:.6g} s")
-            raise ParameterError(key, _get(self, key), f"must be {bound}: the evader's step env.evader_max_speed * "
-                                 f"env.dt = {step:g} m may be at most {MAX_EVADER_STEP:g} m (rewards are float32)")
+            raise ParameterError(key, dotted_get(self, key), f"must be {bound}: the evader's step "
+                                 f"env.evader_max_speed * env.dt = {step:g} m may be at most {MAX_EVADER_STEP:g} m "
+                                 "(rewards are float32)")
         r_e = env.pursuer_sensing_radius * self.sensing_ratio
         key = self._blame(("sensing_ratio", "env.pursuer_sensing_radius"))
-        checks.require(math.isfinite(r_e) and r_e > 0, key, _get(self, key),
+        checks.require(math.isfinite(r_e) and r_e > 0, key, dotted_get(self, key),
                        f"the evader's sensing radius R_e = env.pursuer_sensing_radius * sensing_ratio = {r_e:g} m "
                        "must be a finite number > 0")
 
@@ -639,7 +640,8 @@ class Config:
         return None
 
 
-def _get(obj: Any, key: str) -> Any:
+def dotted_get(obj: Any, key: str) -> Any:
+    """The attribute at the dotted ``key`` of a config (``train.episodes``); AttributeError where there is none."""
     for part in key.split("."):
         obj = getattr(obj, part)
     return obj
@@ -1112,7 +1114,7 @@ def precheck(config_name: str, overrides: Sequence[str], multirun: bool = False,
                 reason = None if key in groups or "/" in key else cfg.ignored(key)
                 if reason:
                     try:
-                        value = _get(cfg, key)
+                        value = dotted_get(cfg, key)
                     except AttributeError:
                         value = override.get_value_element_as_str()
                     raise ConfigError(key, value, reason)

@@ -30,9 +30,8 @@ from typing import Sequence
 import numpy as np
 
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
-from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, hydra_entry, \
-    load_run_config, \
-    precheck
+from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, dotted_get, \
+    hydra_entry, load_run_config, precheck
 from cep.runs.banks import bank_name
 from cep.runs.episodes import Episode, run_episodes, seed_bank
 from cep.runs.records import write_json, write_rows
@@ -117,11 +116,11 @@ def resolve_model(cfg: EvaluateRun, overridden: Sequence[str] = ()) -> tuple[Eva
         raise ConfigError(key, _planner_value(cfg.planner, key), f"with model=, the planner comes from the run "
                           f"({run.planner!r} there): leave planner out")
     for section in ("env", "agent.sac", "agent.scaffold"):
-        mine, schema = _section(cfg, section), _section(default, section)
+        mine, schema = dotted_get(cfg, section), dotted_get(default, section)
         for key, value in asdict(mine).items():
             if value != asdict(schema)[key] or f"{section}.{key}" in overridden:
                 raise ConfigError(f"{section}.{key}", value, f"with model=, {section}.* comes from the run's own "
-                                  f"config ({section}.{key}={asdict(_section(run, section))[key]!r} there): "
+                                  f"config ({section}.{key}={asdict(dotted_get(run, section))[key]!r} there): "
                                   "leave it out")
     return replace(cfg, env=run.env), zip_path
 
@@ -131,12 +130,6 @@ def _planner_value(planner: dict, key: str):
     for part in key.split(".")[1:]:
         planner = planner.get(part, "?") if isinstance(planner, dict) else "?"
     return planner
-
-
-def _section(cfg, dotted: str):
-    for part in dotted.split("."):
-        cfg = getattr(cfg, part)
-    return cfg
 
 
 def policy_for(cfg: EvaluateRun) -> tuple[Policy, EvaluateRun, str | None]:

@@ -42,8 +42,8 @@ from cep.runs.banks import bank_name
 from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
     write_episodes
-from cep.runs.config import ConfigError, TrainRun, check_environment, hydra_entry, load_run_config, precheck, \
-    quote_override, save_run_config
+from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get, hydra_entry, load_run_config, \
+    precheck, quote_override, save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import copy_file, save_model, sha256_file, write_json
@@ -375,11 +375,10 @@ def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]
 def _typed(cfg, key: str, text: str):
     """The composed value of ``key`` (for a message), or the text of the override where it is not a leaf."""
     try:
-        for part in key.split("."):
-            cfg = getattr(cfg, part)
+        value = dotted_get(cfg, key)
     except AttributeError:
         return text
-    return text if hasattr(cfg, "__dataclass_fields__") else cfg
+    return text if hasattr(value, "__dataclass_fields__") else value
 
 
 def _prepare(cfg: TrainRun, overrides: list[str], multirun: bool):

@@ -360,10 +360,16 @@ class SACConfig:
 
 
 def group_option(group: str, name: str) -> dict:
-    """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none)."""
+    """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none), of a
+    config file of one's own (a path ending in .yaml), or ``{"_target_": name}`` for a class path (``my.Planner``)."""
     from omegaconf import OmegaConf
 
+    if name.endswith((".yaml", ".yml")):
+        checks.require(Path(name).is_file(), group, name, "names no file")
+        return OmegaConf.to_container(OmegaConf.load(name), resolve=True)
     options = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    if "." in name and name not in options:
+        return {"_target_": name}
     checks.require(name in options, group, name, f"must be one of {', '.join(options)} (the files of conf/{group}/)")
     return OmegaConf.to_container(OmegaConf.load(CONF_DIR / group / f"{name}.yaml"), resolve=True)
 

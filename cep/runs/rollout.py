@@ -64,20 +64,6 @@ def _model(text: str) -> Path:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
-def planner_spec(name: str) -> dict:
-    """``--planner``'s config: a file of one's own (``.yaml``, with ``_target_``), a class path, or a conf/planner/
-    option: any planner a run can use."""
-    from omegaconf import OmegaConf
-
-    from cep.runs.config import group_option
-
-    if name.endswith((".yaml", ".yml")) and Path(name).is_file():
-        return OmegaConf.to_container(OmegaConf.load(name), resolve=True)
-    if "." in name and not name.endswith((".yaml", ".yml")):
-        return {"_target_": name}
-    return group_option("planner", name)
-
-
 def main(argv: list[str] | None = None) -> dict:
     parser = argparse.ArgumentParser(prog="python -m cep.rollout", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -108,11 +94,11 @@ def main(argv: list[str] | None = None) -> dict:
         except Exception as err:  # a damaged or foreign zip: SB3 and zipfile raise several types
             parser.error(f"argument --model: {args.model} is not a readable SB3 model: {err}")
     else:
-        from cep.runs.config import ConfigError, build_planner
+        from cep.runs.config import ConfigError, build_planner, group_option
 
         env_kwargs = {"arena": "rect200", "n_pursuers": 30}
         try:
-            policy = PlannerPolicy(build_planner(planner_spec(args.planner)))
+            policy = PlannerPolicy(build_planner(group_option("planner", args.planner)))
         except ConfigError as err:
             parser.error(f"argument --planner: {err}")
     if args.arena is not None:

@@ -14,11 +14,21 @@ lookahead (:mod:`cep.agents.lookahead`), which then costs no Python call per pre
 
 from __future__ import annotations
 
+from enum import IntEnum
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
 from cep.sim.types import Sensed
+
+
+class PlannerKind(IntEnum):
+    """The compiled planners (:mod:`cep.agents.planner.kernels` branches on the kind): the one list of them."""
+
+    POTENTIAL_FIELD = 0
+    STRAIGHT = 1
+    HEADING_SEARCH = 2
+    NOISY = 3
 
 
 class PlannerKernel(NamedTuple):

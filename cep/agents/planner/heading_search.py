@@ -7,7 +7,8 @@ from functools import cached_property
 
 import numpy as np
 
-from cep.agents.planner.base import PlannerKernel, as_action
+from cep.agents.planner.base import PlannerKernel, PlannerKind, as_action
+from cep.agents.planner.kernels import planner_direction_entry, rollout_arrays, situation
 from cep.sim import checks
 from cep.sim.types import Sensed
 
@@ -43,13 +44,10 @@ class HeadingSearch:
 
     @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
-        from cep.agents.planner.kernels import HEADING_SEARCH
-
-        return PlannerKernel(HEADING_SEARCH, np.array((self.headings, self.steps, self.k_p, self.k_b, self.margin)))
+        return PlannerKernel(int(PlannerKind.HEADING_SEARCH),
+                             np.array((self.headings, self.steps, self.k_p, self.k_b, self.margin)))
 
     def action(self, sensed: Sensed) -> np.ndarray:
-        from cep.agents.planner.kernels import planner_direction_entry, rollout_arrays, situation
-
         if sensed.boundary is None or sensed.reward_params is None:
             raise ValueError("heading search predicts with the arena and the evader's constants: give a Sensed that "
                              "carries them (the env's sensed does)")

@@ -20,13 +20,14 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from cep.agents.planner.base import PlannerKind
 from cep.agents.planner.potential_field import direction
 from cep.sim.geometry import Boundary, nearest_point
 from cep.sim.reward import predicted_transition, step_reward
 from cep.sim.types import RewardParams, Sensed
 
-#: the compiled planners
-POTENTIAL_FIELD, STRAIGHT, HEADING_SEARCH, NOISY = 0, 1, 2, 3
+#: the compiled planners' kinds as plain ints, the constants numba freezes into the kernels
+POTENTIAL_FIELD, STRAIGHT, HEADING_SEARCH, NOISY = (int(kind) for kind in PlannerKind)
 
 
 class RolloutModel(NamedTuple):

@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 
-from cep.agents.planner.base import PlannerKernel, as_action, kernel_of
+from cep.agents.planner.base import PlannerKernel, PlannerKind, as_action, kernel_of
+from cep.agents.planner.kernels import seed_words, state_uniforms
 from cep.sim import checks
 from cep.sim.types import Sensed
 
@@ -38,16 +39,13 @@ class Noisy:
 
     @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel | None:
-        from cep.agents.planner.kernels import NOISY, seed_words
-
         base = kernel_of(self.base)
-        if base is None or base.kind == NOISY:
+        if base is None or base.kind == PlannerKind.NOISY:
             return None
-        return PlannerKernel(NOISY, np.concatenate([[self.p, *seed_words(self.seed), base.kind], base.params]))
+        return PlannerKernel(int(PlannerKind.NOISY),
+                             np.concatenate([[self.p, *seed_words(self.seed), base.kind], base.params]))
 
     def action(self, sensed: Sensed) -> np.ndarray:
-        from cep.agents.planner.kernels import state_uniforms
-
         u = state_uniforms(self.seed, float(sensed.t), float(sensed.evader_position[0]),
                            float(sensed.evader_position[1]))
         if u[0] < self.p:

@@ -14,7 +14,7 @@ import math
 import numpy as np
 from numba import njit
 
-from cep.agents.planner.base import PlannerKernel
+from cep.agents.planner.base import PlannerKernel, PlannerKind
 from cep.sim import checks
 from cep.sim.types import Sensed
 
@@ -42,9 +42,7 @@ class PotentialField:
 
     @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
-        from cep.agents.planner.kernels import POTENTIAL_FIELD
-
-        return PlannerKernel(POTENTIAL_FIELD, np.array((self.k_p, self.k_b)))
+        return PlannerKernel(int(PlannerKind.POTENTIAL_FIELD), np.array((self.k_p, self.k_b)))
 
     def force(self, sensed: Sensed) -> np.ndarray:
         """Eq. (F_net) at the evader's position."""

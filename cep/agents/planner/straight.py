@@ -7,7 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from cep.agents.planner.base import PlannerKernel, as_action
+from cep.agents.planner.base import PlannerKernel, PlannerKind, as_action
 from cep.sim.types import Sensed
 
 
@@ -27,6 +27,4 @@ class StraightToBoundary:
 
     @cached_property  # built once: the scaffold asks for it on every step
     def kernel(self) -> PlannerKernel:
-        from cep.agents.planner.kernels import STRAIGHT
-
-        return PlannerKernel(STRAIGHT, np.zeros(0))
+        return PlannerKernel(int(PlannerKind.STRAIGHT), np.zeros(0))

@@ -44,7 +44,8 @@ from cep.analysis.report import (add_paired, collect_cells, collect_results, def
                                  headline, headline_table, paired_by_seed, read_table1, table1_rows, verdict_counts,
                                  write_table1)
 from cep.runs.banks import named_bank
-from cep.runs.config import load_run_config, quote_override
+from cep.runs.command_line import quote_override
+from cep.runs.config import load_run_config
 from cep.runs.episodes import read_episodes
 from cep.runs.records import code_version, copy_file, portable, write_json, write_rows
 from cep.runs.scheduler import Step, run_steps

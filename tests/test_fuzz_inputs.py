@@ -30,8 +30,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cep.runs.config import CONF_PACKAGE, ConfigError, hydra_errors, register_configs, schema_keys, start_up_env, \
-    to_config
+from cep.runs.command_line import hydra_errors
+from cep.runs.config import CONF_PACKAGE, ConfigError, register_configs, schema_keys, start_up_env, to_config
 
 #: per case: hypothesis's deadline and a hard alarm (a hang never returns, so no deadline could see it)
 DEADLINE_S, ALARM_S = 10.0, 30

@@ -59,15 +59,30 @@ def test_the_simulator_loads_neither_torch_nor_hydra():
     assert out.stdout.strip() == "[]"
 
 
-def test_only_the_config_module_imports_hydra_or_omegaconf():
-    offenders = []
+def test_only_the_config_modules_import_hydra_or_omegaconf_and_only_the_command_line_its_internals():
+    offenders, internals = [], []
     for path in PACKAGE.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
             names = [node.module] if isinstance(node, ast.ImportFrom) and node.module else \
                 [a.name for a in node.names] if isinstance(node, ast.Import) else []
             if any(n.split(".")[0] in ("hydra", "omegaconf") for n in names):
                 offenders.append(str(path.relative_to(PACKAGE)))
-    assert set(offenders) == {"runs/config.py"}, offenders
+            if any(n.startswith("hydra._internal") for n in names):
+                internals.append(str(path.relative_to(PACKAGE)))
+    assert set(offenders) == {"runs/config.py", "runs/command_line.py"}, offenders
+    assert set(internals) == {"runs/command_line.py"}, internals
+
+
+def test_the_hydra_the_command_line_is_built_on_is_in_the_range_it_supports():
+    import tomllib
+    from importlib.metadata import version
+
+    from packaging.specifiers import SpecifierSet
+
+    pinned = [d for d in tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())["project"]["dependencies"]
+              if d.startswith("hydra-core")]
+    assert pinned == ["hydra-core>=1.3.2,<1.4"]  # hydra._internal's API as command_line.py uses it
+    assert version("hydra-core") in SpecifierSet(pinned[0].removeprefix("hydra-core"))
 
 
 def test_every_package_of_cep_ships_in_the_wheel(root):
@@ -95,7 +110,7 @@ def test_the_public_surface_is_cep_all_loaded_lazily():
     assert modules == "cep.agents.sr2l cep.agents.planner.base cep.agents.policies"
     import cep
 
-    internal = ("sim", "agents", "runs", "analysis", "evaluate", "train", "rollout", "train_pursuers")
+    internal = ("sim", "agents", "runs", "analysis", "conf", "evaluate", "train", "rollout", "train_pursuers")
     assert not [n for n in vars(cep) if not n.startswith("_") and n not in cep.__all__ and n not in internal]
 
 

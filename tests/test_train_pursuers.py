@@ -98,7 +98,7 @@ def test_the_learned_strategy_commands_exactly_what_ppo_predict_gives(learned, m
     ("agent.sac.gamma=0.5", "agent.sac.gamma"), ("learn.net_arch=[0]", "learn.net_arch"),
 ])
 def test_bad_values_are_refused_by_name(override, key, compose_pursuers):
-    from cep.runs.config import precheck
+    from cep.runs.command_line import precheck
 
     with pytest.raises(ConfigError) as err:
         precheck("train_pursuers", [override])

@@ -42,8 +42,8 @@ from cep.runs.banks import bank_name
 from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
     write_episodes
-from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get, hydra_entry, load_run_config, \
-    precheck, quote_override, save_run_config
+from cep.runs.command_line import hydra_entry, precheck, quote_override
+from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get, load_run_config, save_run_config
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import copy_file, save_model, sha256_file, write_json

@@ -18,7 +18,8 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from cep.runs.config import PursuersRun, check_environment, hydra_entry, load_run_config, save_run_config
+from cep.runs.command_line import hydra_entry
+from cep.runs.config import PursuersRun, check_environment, load_run_config, save_run_config
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import save_model, write_json
 

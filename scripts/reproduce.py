@@ -304,7 +304,7 @@ def commit_models(args, runs: dict, sweeps: dict, out: Path) -> dict:
         training, arguments = EVALUATED[policy]
         folder = out / "models" / f"{training}_seed{first}"
         folder.mkdir(parents=True, exist_ok=True)
-        for name in ("config.yaml", "model.zip"):
+        for name in ("config.yaml", "model.zip", "episodes.csv"):  # episodes.csv: the training's own record
             copy_file(runs[training, first] / name, folder / name)
         cell = sweeps[policy, first][DEFAULT_CELL]
         copy_file(Path(cell["dir"]) / "episodes.csv", out / "models" / f"{policy}_seed{first}_default_cell.csv")

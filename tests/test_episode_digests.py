@@ -5,6 +5,7 @@ that moves any of them changes what the reproduction measures: re-run it, or kee
 numba compiles for the host CPU, so another CPU may round differently and fail here without any change to cep."""
 
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -129,6 +130,7 @@ def test_training_learns_what_it_learned_for_the_results(overrides, smoke, untra
     assert (prints["policy"], prints["replay_buffer"]) == TRAINED[overrides]
 
 
+MODELS = Path(__file__).resolve().parents[1] / "results" / "paper" / "models"
 #: the default trainings themselves (``python -m cep.train`` and ``agent=iac``, [256, 256] nets, seed 0) to 25
 #: episodes (about 2,100 env steps): the digest of every episode record but its wall time (steps, rewards, outcomes)
 #: and of the final model's networks. results/paper's SR2L and IAC rows are those trainings run on to their budgets.
@@ -160,5 +162,8 @@ def test_the_default_training_learns_what_it_learned_for_the_results(agent, comp
         torch.set_num_threads(threads)
     rows = [{k: v for k, v in row.items() if k != "wall_s"} for row in read_rows(tmp_path / "episodes.csv")]
     assert len(rows) == 25 and metrics["train"]["num_timesteps"] >= 2000
+    # the first 25 episodes of the training behind results/paper, committed with its model
+    committed = MODELS / ("sr2l_seed0" if agent == "sr2l" else "iac_1000_seed0") / "episodes.csv"
+    assert rows == [{k: v for k, v in row.items() if k != "wall_s"} for row in read_rows(committed)][:25]
     records = hashlib.sha256(repr(rows).encode()).hexdigest()
     assert (records, fingerprint(model)["policy"]) == DEFAULT_TRAINING[agent]

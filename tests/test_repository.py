@@ -254,3 +254,15 @@ def test_the_reproduction_s_recorded_commands_compose_as_written(compose):
     assert {entry for entry, _ in commands} == {"train", "evaluate"} and len(commands) >= 30
     for entry, overrides in commands:
         compose(*overrides, entry=entry)  # a key or a choice that no longer exists raises here, by name
+
+
+#: a path of the machine a file was made on: the roots of this project's machines and of the usual others
+MACHINE_PATH = re.compile(r"(?<![\w.])/(?:work|home|root|tmp|Users|mnt|scratch|opt)/[\w.\-]+")
+
+
+def test_no_committed_result_page_or_readme_holds_a_machine_s_path():
+    files = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md")),
+             *sorted(p for p in (ROOT / "results").rglob("*") if p.suffix in (".json", ".md", ".csv", ".yaml"))]
+    found = {str(p.relative_to(ROOT)): hits for p in files if (hits := MACHINE_PATH.findall(p.read_text()))}
+    assert not found, found
+    assert MACHINE_PATH.findall('"model": "/work/main/outputs/x"') == ["/work/main"]  # the check sees one

@@ -372,6 +372,9 @@ def argument_parser() -> argparse.ArgumentParser:
                         help="the Hydra launcher of every step (slurm and local_cluster: submitit)")
     parser.add_argument("--launcher-arg", action="append", default=[], metavar="KEY=VALUE",
                         help="a launcher override, e.g. hydra.launcher.partition=gpu (repeat for more)")
+    parser.add_argument("--report-only", action="store_true",
+                        help="write the report from the work folder's finished steps without running any (the wall "
+                             "times kept from the report's earlier PROVENANCE.json)")
     parser.add_argument("train_overrides", nargs="*", help="cep.train overrides of every training")
     return parser
 
@@ -403,10 +406,15 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     steps = reproduction_steps(args, runs, policies, work, out)
     log = StepLog(work)
-    timing = {f"{name}_s": wall for name, wall in run_steps(
-        steps, args.jobs, log.runner(steps, finished_steps(args, runs, policies, work))).items()}
+    if args.report_only:
+        earlier = out / "PROVENANCE.json"
+        timing = json.loads(earlier.read_text()).get("wall_s", {}) if earlier.is_file() else {}
+    else:
+        timing = {f"{name}_s": wall for name, wall in run_steps(
+            steps, args.jobs, log.runner(steps, finished_steps(args, runs, policies, work))).items()}
     write_report(args, runs, policies, work, out, kept, kept_steps)
-    timing["reproduction_s"] = round(time.perf_counter() - start, 1)
+    if not args.report_only:
+        timing["reproduction_s"] = round(time.perf_counter() - start, 1)
     (out / "PROVENANCE.json").write_text(json.dumps(provenance(args, argv, started, timing, work,
                                                                {**kept_steps, **log.steps}),
                                                     indent=2) + "\n")

@@ -8,6 +8,7 @@ verdicts are :mod:`cep.analysis.significance`'s. Every table goes through :func:
 from __future__ import annotations
 
 import csv
+import functools
 import json
 import math
 from pathlib import Path
@@ -83,25 +84,35 @@ def cell_key(row: dict) -> Cell:
     return row["speed_ratio"], row["sensing_ratio"], row["pursuers"]
 
 
+@functools.lru_cache(maxsize=256)
+def _escapes(path: str, *version: int) -> tuple[tuple[bool, ...], tuple[int, ...]]:
+    """Each episode's outcome and seed of an ``episodes.csv`` (``version``: its mtime and size, so a rewritten file
+    is read again), read once however many pairings use it."""
+    episodes = read_episodes(path)
+    return tuple(e.escaped for e in episodes), tuple(e.seed for e in episodes)
+
+
+def _escapes_of(folder: str):
+    stat = (Path(folder) / "episodes.csv").stat()
+    return _escapes(str(Path(folder) / "episodes.csv"), stat.st_mtime_ns, stat.st_size)
+
+
+def paired_rows(row: dict, other: dict):
+    """McNemar's exact test of two evaluated rows (each with the ``dir`` of its ``episodes.csv``) on their episodes."""
+    (ours, seeds), (theirs, their_seeds) = _escapes_of(row["dir"]), _escapes_of(other["dir"])
+    return paired(ours, theirs, seeds, their_seeds)
+
+
 def add_paired(rows: list[dict], baseline: str = "pfm") -> list[dict]:
     """Each evaluated row of another policy gets, against ``baseline``'s row of its cell (both with the ``dir``
     holding their ``episodes.csv``), the discordant episodes ``only_ours`` and ``only_<baseline>``, McNemar's exact
     ``p_vs_<baseline>`` and the verdict ``vs_<baseline>`` (above, tied, below). Returns ``rows``, changed in place."""
     base = {cell_key(r): r for r in rows if r["agent"] == baseline and r.get("dir")}
-    cache: dict[str, list] = {}
-
-    def episodes(folder: str):
-        if folder not in cache:
-            cache[folder] = read_episodes(Path(folder) / "episodes.csv")
-        return cache[folder]
-
     for row in rows:
         other = base.get(cell_key(row))
         if row["agent"] == baseline or not row.get("dir") or other is None:
             continue
-        ours, theirs = episodes(row["dir"]), episodes(other["dir"])
-        result = paired([e.escaped for e in ours], [e.escaped for e in theirs], [e.seed for e in ours],
-                        [e.seed for e in theirs])
+        result = paired_rows(row, other)
         row.update({"only_ours": result.only_policy, f"only_{baseline}": result.only_baseline,
                     f"p_vs_{baseline}": round(result.p, 6), f"vs_{baseline}": result.verdict})
     return rows
@@ -117,10 +128,7 @@ def paired_by_seed(rows: list[dict], agent: str, baseline: str) -> list[dict]:
         other = base.get((row.get("seed"), cell_key(row)))
         if row["agent"] != agent or not row.get("dir") or other is None:
             continue
-        ours = read_episodes(Path(row["dir"]) / "episodes.csv")
-        theirs = read_episodes(Path(other["dir"]) / "episodes.csv")
-        result = paired([e.escaped for e in ours], [e.escaped for e in theirs], [e.seed for e in ours],
-                        [e.seed for e in theirs])
+        result = paired_rows(row, other)
         out.append({"agent": agent, "versus": baseline, "seed": row.get("seed"), "speed_ratio": row["speed_ratio"],
                     "sensing_ratio": row["sensing_ratio"], "pursuers": row["pursuers"], "escape_pct": row["escape_pct"],
                     "versus_escape_pct": other["escape_pct"], "only_agent": result.only_policy,

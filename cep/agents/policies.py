@@ -42,6 +42,9 @@ class PlannerPolicy:
         self.planner, self.label = planner, label or getattr(planner, "name", "planner")
 
     def act(self, obs, envs):
+        plan = getattr(self.planner, "plan", None)  # a planner on the true simulator (the oracle) takes the env
+        if plan is not None:
+            return np.stack([plan(env) for env in envs]), None
         return np.stack([self.planner.action(env.sensed) for env in envs]), None
 
 

@@ -574,7 +574,10 @@ class Config:
             self.planner = dict(DEFAULT_PLANNER)
         checks.require(self.agent.name != "iac" or self.planner == DEFAULT_PLANNER, "planner", self.planner,
                        "IAC has no planner: the planner scaffolds SR2L (agent=sr2l) or plays alone (agent=planner)")
-        build_planner(self.planner)
+        planner = build_planner(self.planner)
+        checks.require(self.agent.name == "planner" or getattr(planner, "plan", None) is None, "planner",
+                       self.planner.get("_target_"), "plans on the true simulator (it sees everything, so it cannot "
+                       "teach what the evader senses): it plays alone, agent=planner")
 
     def build_planner(self):
         """The run's planner (:func:`build_planner`)."""

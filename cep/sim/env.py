@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+import secrets
 from typing import Any, Sequence
 
 import gymnasium as gym
@@ -15,9 +16,10 @@ from cep.sim import checks
 from cep.sim.arena import Arena, uniform_in_box
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
-from cep.sim.pursuit import PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
+from cep.sim.pursuit import Commanded, PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
 from cep.sim.reward import channel_observation, observation, outcome, regret, reward_value
 from cep.sim.sensors import candidate_rays, cast_rays, ray_ends
+from cep.sim.snapshot import Snapshot, state_fingerprint
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP, World, evader_velocity, substeps_needed
 
@@ -138,6 +140,7 @@ class ConfinementEscapeEnv(gym.Env):
                  start_size: float = 20.0, ray_frame: str = "world", observation: str = "channels",
                  reward_sign: float = -1.0, escape_bonus: float = 0.0, capture_penalty: float = 0.0,
                  pursuit: Any = None, render_mode: str | None = None):
+        self._settings = {k: v for k, v in locals().items() if k not in ("self", "__class__")}  # for spawn()
         checks.integer("n_pursuers", n_pursuers, low=0, high=MAX_PURSUERS)
         checks.integer("n_rays", n_rays, low=1, high=MAX_RAYS)
         checks.integer("t_max", t_max, low=1)
@@ -212,6 +215,14 @@ class ConfinementEscapeEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
+        # the history a snapshot replays: the generator before the start's draws, the options, then every action
+        self._episode, self._reset_rng, self._reset_options = secrets.token_hex(8), copy.deepcopy(self.np_random), \
+            copy.deepcopy(options)
+        self._actions, self._external = [], [] if isinstance(self.pursuit, Commanded) else None
+        return self._start(options)
+
+    def _start(self, options: dict):
+        """The episode's start from ``self.np_random`` and the reset's ``options``."""
         unknown = set(options) - _OPTION_KEYS
         if unknown:
             raise ValueError(f"unknown reset option(s) {sorted(unknown)}; allowed: {sorted(_OPTION_KEYS)}")
@@ -246,8 +257,9 @@ class ConfinementEscapeEnv(gym.Env):
         self.t = 0
         self._done = False
         self.evader_path = [self._evader_pos]
-        obs = self._observe(first=True)
-        return obs, self._info(escaped=False, captured=False, timed_out=False)
+        obs, info = self._observe(first=True), self._info(escaped=False, captured=False, timed_out=False)
+        self._last = obs.copy(), dict(info)  # what a restore to this step returns (a caller may edit its own)
+        return obs, info
 
     def step(self, action):
         if self._done:
@@ -257,22 +269,9 @@ class ConfinementEscapeEnv(gym.Env):
             raise ValueError(f"action must have shape (2,), got {a.shape}")
         if not (math.isfinite(a[0]) and math.isfinite(a[1])):
             raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        if self._paper_pursuit:
-            vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
-                                                self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
-                                                self._evader_pos, self._commanded, self._chasing)
-        else:
-            vx, vy = evader_velocity(a, self.evader_max_speed)
-            self._command_pursuers()
-        self._evader_velocity = np.array((vx, vy))
-        if vx != 0 or vy != 0:
-            self.evader_heading = math.atan2(vy, vx)
         # what was sensed when the action was chosen: Eq. (reward)'s pursuers
         before, sensed_before, p_before, e_before = self._sensed, self._sensed_idx, self._pursuer_pos, self._evader_pos
-        self.world.step(self._commanded, (vx, vy))
-        self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
-        self.t += 1
-        self.evader_path.append(self._evader_pos)
+        self._move(a)
         obs = self._observe()
         b = self.boundary
         regret_value, escaped, captured = _step_outcome(
@@ -283,7 +282,91 @@ class ConfinementEscapeEnv(gym.Env):
         terminated = escaped or captured
         timed_out = (not terminated) and self.t >= self.t_max
         self._done = terminated or timed_out
-        return obs, float(reward), terminated, timed_out, self._info(escaped, captured, timed_out)
+        info = self._info(escaped, captured, timed_out)
+        self._last = obs.copy(), dict(info)  # what a restore to this step returns (a caller may edit its own)
+        return obs, float(reward), terminated, timed_out, info
+
+    def _move(self, a: np.ndarray) -> None:
+        """The step's motion: the pursuers' commands, the physics, the step count; what a restore replays."""
+        self._actions.append(a.copy())
+        if self._external is not None:
+            self._external.append(self.pursuit.external.copy())
+        if self._paper_pursuit:
+            vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
+                                                self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
+                                                self._evader_pos, self._commanded, self._chasing)
+        else:
+            vx, vy = evader_velocity(a, self.evader_max_speed)
+            self._command_pursuers()
+        self._evader_velocity = np.array((vx, vy))
+        if vx != 0 or vy != 0:
+            self.evader_heading = math.atan2(vy, vx)
+        self.world.step(self._commanded, (vx, vy))
+        self._pursuer_pos, self._pursuer_vel, self._evader_pos = self.world.state()
+        self.t += 1
+        self.evader_path.append(self._evader_pos)
+
+    # -- snapshots ----------------------------------------------------------------------------------
+    def snapshot(self) -> Snapshot:
+        """The episode's complete state now (:mod:`cep.sim.snapshot`): :meth:`restore` puts it back in this env or
+        in any env of the same configuration (:meth:`spawn`), and stepping on plays exactly what this env plays."""
+        if not hasattr(self, "_episode"):
+            raise RuntimeError("no episode to snapshot: call reset() first")
+        external = None if self._external is None else \
+            np.array(self._external, dtype=np.float64).reshape(self.t, len(self._pursuer_pos), 2)
+        return Snapshot(copy.deepcopy(self._reset_rng), copy.deepcopy(self._reset_options),
+                        np.array(self._actions, dtype=np.float64).reshape(self.t, 2), external, self._episode,
+                        self._fingerprint())
+
+    def restore(self, snapshot: Snapshot):
+        """Put the episode back in the state of ``snapshot``; returns ``(observation, info)`` of that step, as
+        ``reset`` does. It plays the snapshot's history again (only the part after this env's own step where this env
+        plays the same episode and has not left its history). RuntimeError where the state reached is not the
+        snapshot's: an env of another configuration."""
+        if not isinstance(snapshot, Snapshot):
+            raise TypeError(f"restore() takes a Snapshot (env.snapshot()), got {type(snapshot).__name__}")
+        t = snapshot.t
+        if not self._continues(snapshot):
+            self._np_random = copy.deepcopy(snapshot.rng)
+            self._episode, self._reset_rng = snapshot.episode, copy.deepcopy(snapshot.rng)
+            self._reset_options = copy.deepcopy(snapshot.options)
+            self._actions, self._external = [], None if snapshot.external is None else []
+            self._start(copy.deepcopy(snapshot.options))
+        moved = self.t < t - 1
+        for k in range(self.t, t - 1):
+            self._set_external(snapshot, k)
+            self._move(snapshot.actions[k])
+        if self.t == t - 1:  # the last step in full, after the observation its reward and "motion" start from
+            if moved:
+                self._observe()
+            self._set_external(snapshot, t - 1)
+            self.step(snapshot.actions[t - 1])
+        if self._fingerprint() != snapshot.fingerprint:
+            raise RuntimeError("the snapshot does not replay in this env: it was taken in an env of another "
+                               "configuration (make one with env.spawn())")
+        obs, info = self._last
+        return obs.copy(), dict(info)
+
+    def spawn(self) -> ConfinementEscapeEnv:
+        """A new env of this env's configuration (no episode yet): where a planner may restore snapshots of this
+        env's episodes without touching them."""
+        return type(self)(**self._settings)
+
+    def _continues(self, snapshot: Snapshot) -> bool:
+        """This env plays the snapshot's episode and has not left its history up to the snapshot's step."""
+        if getattr(self, "_episode", None) != snapshot.episode or self.t > snapshot.t or \
+                (self._done and self.t < snapshot.t):
+            return False
+        mine = np.array(self._actions, dtype=np.float64).reshape(self.t, 2)
+        return bool(np.array_equal(mine, snapshot.actions[:self.t]))
+
+    def _set_external(self, snapshot: Snapshot, k: int) -> None:
+        if snapshot.external is not None:
+            self.pursuit.external[:] = snapshot.external[k]
+
+    def _fingerprint(self) -> str:
+        return state_fingerprint(self.t, self._done, self._pursuer_pos, self._pursuer_vel, self._evader_pos,
+                                 self.evader_heading)
 
     def _command_pursuers(self) -> None:
         """The strategy's commands for this step, each within the pursuers' speed limit Vp_max."""

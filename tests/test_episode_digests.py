@@ -33,6 +33,15 @@ RANDOM = {
     "v2_r2_10": "277b717a6de6f81ea8d669cdf82ba3424975246b2707b1ae50f8c84a497c6ebb",
     "star_30": "0f1b7c776f0bec7fc0e7fa58385d5548cf3979ab1b5c024ca6ec0c201146b323",
 }
+#: PFM against the other pursuit strategies (results/pursuers/), recorded before their arithmetic was compiled
+PURSUIT = {
+    "intercept/v1_r1_50": "c2f92707b37ebcbea0e6df95981723e6fb9789de1a9786353fd10f2ad907cc29",
+    "intercept/star_30": "7abc73871645cb6c07990eb70135ddef0d179da2e932a97345f62f5297c10253",
+    "guard/v1_r1_50": "363ca2771302503dff44c61a11a8f8492dab1a367d69856a13243991bb9d2d52",
+    "guard/star_30": "fdea6585aaf01f91bc1428cd5916c3fe8caaf4b96f9063b563ce506c740804d6",
+    "converge/v1_r1_50": "3cbd2d5e3657e42046c1a5a8b2fcc3d4d6fb891f95f297bfc9b070e4bca10658",
+    "converge/star_30": "372c79fc0b7f4573c3528d12f73c983847bb78d2ae4fb864c5f8700de7e3425d",
+}
 #: an untrained model of seed 3 ([16, 16] nets): SR2L deployed and its actor alone (IAC's actor starts the same)
 UNTRAINED = {
     "default/deployed": "0a58425ef1e97556d37ac9fb12b1af8ffcb5718438d14384f17e5c6bae83671c",
@@ -68,6 +77,14 @@ def test_the_planners_episodes_are_those_of_the_results(key):
 @pytest.mark.parametrize("name", RANDOM)
 def test_episodes_of_given_actions_are_those_of_the_results(name):
     assert episodes_digest(cell_kwargs(name), RandomActions(0), seed_bank(1_000_000, 20), 1) == RANDOM[name]
+
+
+@pytest.mark.parametrize("key", PURSUIT)
+def test_the_episodes_against_every_pursuit_strategy_are_those_of_the_results(key):
+    strategy, name = key.split("/")
+    digest = episodes_digest(cell_kwargs(name, pursuit=strategy), PlannerPolicy(PotentialField()),
+                             seed_bank(1_000_000, 24), 8)
+    assert digest == PURSUIT[key]
 
 
 @pytest.fixture(scope="module")

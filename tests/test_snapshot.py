@@ -176,3 +176,39 @@ def test_the_oracle_plays_alone_from_the_config_and_is_refused_as_a_scaffold(com
     for agent in ("sr2l", "iac"):
         with pytest.raises(ConfigError, match="planner=.*(true simulator|IAC has no planner)"):
             compose(f"agent={agent}", "planner=oracle")
+
+
+class Remembering:
+    """A user's strategy with a memory: it turns every pursuer a little more each step it has played."""
+
+    name = "remembering"
+
+    def start(self, arena, n_pursuers):
+        self.steps = 0
+
+    def commands(self, situation):
+        self.steps += 1
+        angle = 0.1 * self.steps + np.arange(len(situation.positions))
+        return 5.0 * np.column_stack([np.cos(angle), np.sin(angle)]), np.zeros(len(angle), dtype=bool)
+
+
+def test_a_strategy_with_a_memory_is_asked_again_and_a_memoryless_one_replays_its_commands(monkeypatch):
+    env = ConfinementEscapeEnv(n_pursuers=20, pursuit=Remembering())
+    env.reset(seed=1)
+    actions = np.tile([[0.1, -0.2]], (40, 1))
+    play(env, actions[:25])
+    snapshot = env.snapshot()
+    rest = play(env, actions[25:])
+    other = env.spawn()
+    other.restore(snapshot)
+    assert other.pursuit.steps == 25 and play(other, actions[25:]) == rest
+
+    asked = []
+    real = Intercept.commands
+    monkeypatch.setattr(Intercept, "commands", lambda self, s: asked.append(s.t) or real(self, s))
+    env = ConfinementEscapeEnv(n_pursuers=20, pursuit="intercept")
+    env.reset(seed=1)
+    play(env, actions[:25])
+    snapshot, asked[:] = env.snapshot(), []
+    env.spawn().restore(snapshot)
+    assert asked == [24]  # the last step only, played in full

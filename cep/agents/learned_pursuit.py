@@ -28,6 +28,8 @@ class LearnedPursuit:
     velocity the shared policy gives it, deterministic, times Vp_max (the norm clipped to 1); chasing means sensing
     the evader. ``model``: a run folder of ``cep.train_pursuers`` or its model.zip."""
 
+    memoryless = True  # a deterministic policy of what each pursuer senses now (cep.sim.snapshot)
+
     def __init__(self, model: str, pursuer_rays: int = 16, name: str = "learned"):
         path = Path(model)
         self.zip = path / "model.zip" if path.is_dir() else path

@@ -218,7 +218,8 @@ class ConfinementEscapeEnv(gym.Env):
         # the history a snapshot replays: the generator before the start's draws, the options, then every action
         self._episode, self._reset_rng, self._reset_options = secrets.token_hex(8), copy.deepcopy(self.np_random), \
             copy.deepcopy(options)
-        self._actions, self._external = [], [] if isinstance(self.pursuit, Commanded) else None
+        self._actions, self._commands = [], []
+        self._external = [] if isinstance(self.pursuit, Commanded) else None
         return self._start(options)
 
     def _start(self, options: dict):
@@ -286,18 +287,23 @@ class ConfinementEscapeEnv(gym.Env):
         self._last = obs.copy(), dict(info)  # what a restore to this step returns (a caller may edit its own)
         return obs, float(reward), terminated, timed_out, info
 
-    def _move(self, a: np.ndarray) -> None:
-        """The step's motion: the pursuers' commands, the physics, the step count; what a restore replays."""
+    def _move(self, a: np.ndarray, commanded: np.ndarray | None = None) -> None:
+        """The step's motion: the pursuers' commands (``commanded``: as recorded, in a restore), the physics, the
+        step count. What a restore replays."""
         self._actions.append(a.copy())
         if self._external is not None:
             self._external.append(self.pursuit.external.copy())
-        if self._paper_pursuit:
+        if commanded is not None:
+            vx, vy = evader_velocity(a, self.evader_max_speed)
+            self._commanded[:] = commanded
+        elif self._paper_pursuit:
             vx, vy, self._n_chasing = _commands(a, self.evader_max_speed, self._pursuer_pos, self._pursuer_vel,
                                                 self.patrol_speeds, self.sensing_radii, self.pursuer_speed_range[1],
                                                 self._evader_pos, self._commanded, self._chasing)
         else:
             vx, vy = evader_velocity(a, self.evader_max_speed)
             self._command_pursuers()
+        self._commands.append(self._commanded.copy())
         self._evader_velocity = np.array((vx, vy))
         if vx != 0 or vy != 0:
             self.evader_heading = math.atan2(vy, vx)
@@ -312,10 +318,11 @@ class ConfinementEscapeEnv(gym.Env):
         in any env of the same configuration (:meth:`spawn`), and stepping on plays exactly what this env plays."""
         if not hasattr(self, "_episode"):
             raise RuntimeError("no episode to snapshot: call reset() first")
-        external = None if self._external is None else \
-            np.array(self._external, dtype=np.float64).reshape(self.t, len(self._pursuer_pos), 2)
+        per_pursuer = (self.t, len(self._pursuer_pos), 2)
+        external = None if self._external is None else np.array(self._external, dtype=np.float64).reshape(per_pursuer)
         return Snapshot(copy.deepcopy(self._reset_rng), copy.deepcopy(self._reset_options),
-                        np.array(self._actions, dtype=np.float64).reshape(self.t, 2), external, self._episode,
+                        np.array(self._actions, dtype=np.float64).reshape(self.t, 2), external,
+                        np.array(self._commands, dtype=np.float64).reshape(per_pursuer), self._episode,
                         self._fingerprint())
 
     def restore(self, snapshot: Snapshot):
@@ -330,12 +337,15 @@ class ConfinementEscapeEnv(gym.Env):
             self._np_random = copy.deepcopy(snapshot.rng)
             self._episode, self._reset_rng = snapshot.episode, copy.deepcopy(snapshot.rng)
             self._reset_options = copy.deepcopy(snapshot.options)
-            self._actions, self._external = [], None if snapshot.external is None else []
+            self._actions, self._commands = [], []
+            self._external = None if snapshot.external is None else []
             self._start(copy.deepcopy(snapshot.options))
         moved = self.t < t - 1
+        # a strategy whose commands are a function of the situation alone is not asked again: its commands replay
+        recorded = getattr(self.pursuit, "memoryless", False)
         for k in range(self.t, t - 1):
             self._set_external(snapshot, k)
-            self._move(snapshot.actions[k])
+            self._move(snapshot.actions[k], snapshot.commands[k] if recorded else None)
         if self.t == t - 1:  # the last step in full, after the observation its reward and "motion" start from
             if moved:
                 self._observe()

@@ -14,10 +14,12 @@ learners) while the others follow a strategy.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, NamedTuple, Protocol, runtime_checkable
+from typing import Any, ClassVar, Mapping, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+from numba import njit
 
 from cep.sim import checks, plugins
 from cep.sim.pursuers import pursuer_velocities
@@ -52,7 +54,9 @@ class PursuitSituation(NamedTuple):
 @runtime_checkable
 class PursuitStrategy(Protocol):
     """``commands(situation) -> (velocities (m, 2), chasing (m,) bool)``; ``start(arena, n)`` at each reset;
-    ``name`` labels it in results."""
+    ``name`` labels it in results. Optional ``memoryless = True``: its commands depend on the situation (and what
+    ``start`` set) alone, so a snapshot's restore replays the recorded ones instead of asking again
+    (:mod:`cep.sim.snapshot`); leave it out where the strategy remembers anything from step to step."""
 
     name: str
 
@@ -69,18 +73,35 @@ NO_HEADING = 1e-9
 
 def patrol(situation: PursuitSituation) -> np.ndarray:
     """Every pursuer on the heading the walls left it with, at its own patrol speed (the paper's patrol)."""
-    v = situation.velocities
-    speed = np.hypot(v[:, 0], v[:, 1])
-    scale = np.divide(situation.patrol_speeds, speed, out=np.zeros_like(speed), where=speed > NO_HEADING)
-    return v * scale[:, None]
+    return _patrol(situation.velocities, situation.patrol_speeds)
 
 
 def towards(positions: np.ndarray, targets: np.ndarray, speed: float) -> np.ndarray:
     """Velocities at ``speed`` from each position straight to its target (zero where they coincide)."""
-    offset = targets - positions
-    dist = np.hypot(offset[:, 0], offset[:, 1])
-    scale = np.divide(speed, dist, out=np.zeros_like(dist), where=dist > NO_HEADING)
-    return offset * scale[:, None]
+    return _towards(np.asarray(positions, dtype=np.float64), np.asarray(targets, dtype=np.float64), float(speed))
+
+
+# Compiled (numba), with numpy's arithmetic operation for operation (np.hypot is C's hypot in both), so every
+# episode plays as it did when these were numpy expressions (tests/test_pursuit.py pins them).
+@njit(cache=True)
+def _patrol(velocities, patrol_speeds):
+    out = np.empty_like(velocities)
+    for i in range(velocities.shape[0]):
+        speed = np.hypot(velocities[i, 0], velocities[i, 1])
+        scale = patrol_speeds[i] / speed if speed > NO_HEADING else 0.0
+        out[i, 0], out[i, 1] = velocities[i, 0] * scale, velocities[i, 1] * scale
+    return out
+
+
+@njit(cache=True)
+def _towards(positions, targets, speed):
+    out = np.empty_like(positions)
+    for i in range(positions.shape[0]):
+        dx, dy = targets[i, 0] - positions[i, 0], targets[i, 1] - positions[i, 1]
+        dist = np.hypot(dx, dy)
+        scale = speed / dist if dist > NO_HEADING else 0.0
+        out[i, 0], out[i, 1] = dx * scale, dy * scale
+    return out
 
 
 @dataclass
@@ -91,6 +112,7 @@ class PaperPursuit:
     The env plays it in one compiled call with the evader's own kinematics (:func:`cep.sim.pursuers
     .pursuer_velocities`): the paper's episodes, bit for bit."""
 
+    memoryless: ClassVar[bool] = True  # its commands depend on the situation alone (cep.sim.snapshot)
     name: str = "paper"
 
     def start(self, arena, n_pursuers: int) -> None:
@@ -105,23 +127,32 @@ def interception_points(positions: np.ndarray, speed: float, evader: np.ndarray,
     """Where a pursuer at ``speed`` meets the evader holding its velocity, soonest: the smallest tau >= 0 with
     |evader + v tau - p| = speed tau; the evader's position itself where no such tau exists (it outruns them)."""
     rel = evader - positions  # (m, 2)
-    a = float(evader_velocity @ evader_velocity) - speed * speed
-    b = 2.0 * rel @ evader_velocity
-    c = np.einsum("ij,ij->i", rel, rel)
-    tau = np.full(len(positions), np.nan)
-    if abs(a) < 1e-12:  # as fast as the evader: one root
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tau = np.where(b < 0, -c / b, np.nan)
-    else:
-        disc = b * b - 4 * a * c
-        ok = disc >= 0
-        root = np.sqrt(np.where(ok, disc, 0.0))
-        roots = np.stack([(-b - root) / (2 * a), (-b + root) / (2 * a)])
-        roots = np.where(ok & (roots >= 0), roots, np.inf)
-        best = roots.min(axis=0)
-        tau = np.where(np.isfinite(best), best, np.nan)
-    points = evader + np.nan_to_num(tau)[:, None] * evader_velocity
-    return np.where(np.isnan(tau)[:, None], evader, points)
+    # the products by the velocity stay numpy's: BLAS rounds rel @ v differently from a plain loop (fused multiply-add)
+    return _meeting_points(rel, 2.0 * rel @ evader_velocity, float(evader_velocity @ evader_velocity) - speed * speed,
+                           np.asarray(evader, dtype=np.float64), np.asarray(evader_velocity, dtype=np.float64))
+
+
+@njit(cache=True)
+def _meeting_points(rel, b, a, evader, v):
+    """The quadratic a tau^2 + b tau + c = 0 (c = |rel|^2) solved per pursuer, as :func:`interception_points` says."""
+    points = np.empty_like(rel)
+    for i in range(rel.shape[0]):
+        c = rel[i, 0] * rel[i, 0] + rel[i, 1] * rel[i, 1]
+        if abs(a) < 1e-12:  # as fast as the evader: one root
+            tau = -c / b[i] if b[i] < 0 else np.nan
+        else:
+            disc = b[i] * b[i] - 4 * a * c
+            root = math.sqrt(disc) if disc >= 0 else 0.0
+            first, second = (-b[i] - root) / (2 * a), (-b[i] + root) / (2 * a)
+            first = first if disc >= 0 and first >= 0 else np.inf
+            second = second if disc >= 0 and second >= 0 else np.inf
+            best = min(first, second)
+            tau = best if math.isfinite(best) else np.nan
+        if math.isnan(tau):
+            points[i, 0], points[i, 1] = evader[0], evader[1]
+        else:
+            points[i, 0], points[i, 1] = evader[0] + tau * v[0], evader[1] + tau * v[1]
+    return points
 
 
 @dataclass
@@ -130,6 +161,7 @@ class Intercept:
     the evader if the evader holds its last velocity (a constant-velocity lead); the evader's position where it
     cannot be caught that way. Patrol as the paper's otherwise."""
 
+    memoryless: ClassVar[bool] = True  # its commands depend on the situation alone (cep.sim.snapshot)
     name: str = "intercept"
 
     def start(self, arena, n_pursuers: int) -> None:
@@ -152,6 +184,7 @@ class Guard:
     there; it chases at Vp_max while it senses the evader, then returns."""
 
     inset: float = 5.0
+    memoryless: ClassVar[bool] = True  # its commands depend on the situation alone (cep.sim.snapshot)
     name: str = "guard"
     stations: np.ndarray = field(default=None, repr=False, compare=False)
 
@@ -185,6 +218,7 @@ class Converge:
     patrol as the paper's."""
 
     radius: float = 30.0
+    memoryless: ClassVar[bool] = True  # its commands depend on the situation alone (cep.sim.snapshot)
     name: str = "converge"
 
     def __post_init__(self):
@@ -216,6 +250,10 @@ class Commanded:
     controlled: tuple = ()
     name: str = "commanded"
     external: np.ndarray = field(default=None, repr=False, compare=False)
+
+    @property
+    def memoryless(self) -> bool:  # the external commands are recorded with a snapshot; the base may remember
+        return getattr(self.base, "memoryless", False)
 
     def start(self, arena, n_pursuers: int) -> None:
         self.base.start(arena, n_pursuers)

@@ -87,8 +87,14 @@ def played(path: Path) -> tuple[list[dict], set]:
     return rows, {(r["row"], r["strategy"], r["cell"], int(r["seed"])) for r in rows}
 
 
-def report(args, rows: list[dict], costs: dict) -> None:
-    """results/oracle/oracle.json and oracle.md from every episode played so far."""
+def ms_per_step(spent: dict) -> dict:
+    return {key: round(1000 * seconds / steps, 2) for key, (seconds, steps) in spent.items() if steps}
+
+
+def report(args, rows: list[dict], spent: dict) -> None:
+    """results/oracle/oracle.json and oracle.md from every episode played so far (``spent``: wall seconds and env
+    steps per row, strategy and cell, summed over the chunks)."""
+    costs = ms_per_step(spent)
     outcomes: dict = {}
     for r in rows:
         outcomes.setdefault((r["strategy"], r["cell"], r["row"]), {})[int(r["seed"])] = bool(int(r["escaped"]))
@@ -119,7 +125,8 @@ def report(args, rows: list[dict], costs: dict) -> None:
                 found.append(entry)
     args.out.mkdir(parents=True, exist_ok=True)
     write_json({"rows": {row: {"planner": option, **overrides} for row, (option, overrides) in ROWS.items()},
-                "bank": "test", "cells": found, "costs_ms_per_env_step": costs}, args.out / "oracle.json")
+                "bank": "test", "cells": found, "costs_ms_per_env_step": ms_per_step(spent),
+                "spent": spent}, args.out / "oracle.json")
     table = [[e["strategy"], e["cell"], e["row"], e["episodes"], f"{e['escape_pct']:g}",
               "-" if e.get("ms_per_env_step") is None else f"{e['ms_per_env_step']:g}",
               e.get("best_planner", "-"), e.get("verdict", "-"),
@@ -147,10 +154,10 @@ def main(argv=None) -> None:
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args(argv)
     args.cells = CELLS if args.cells is None else [DEFAULT_CELL if m == 0 else (1.0, 1.0, m) for m in args.cells]
-    path, costs_path = args.out / "episodes.csv", args.out / "costs.json"
+    path, summary = args.out / "episodes.csv", args.out / "oracle.json"
     rows, done = played(path)
     # wall seconds and env steps per row, strategy and cell, summed over chunks (any machine's: a rough cost)
-    spent = json.loads(costs_path.read_text()) if costs_path.is_file() else {}
+    spent = json.loads(summary.read_text())["spent"] if summary.is_file() else {}
     todo = [] if args.report_only else chunks(args, done)
     print(f"{len(todo)} chunks to play", flush=True)
     with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
@@ -164,10 +171,9 @@ def main(argv=None) -> None:
             spent[key] = [spent.get(key, [0.0, 0])[0] + seconds, spent.get(key, [0.0, 0])[1] + steps]
             args.out.mkdir(parents=True, exist_ok=True)
             write_rows(sorted(rows, key=lambda r: (r["row"], r["strategy"], r["cell"], int(r["seed"]))), path, FIELDS)
-            write_json(spent, costs_path)
             print(f"{key}: seeds {seeds[0]}-{seeds[-1]}, {steps / seconds:.0f} env steps/s", flush=True)
-            report(args, rows, {k: round(1000 * s / n, 2) for k, (s, n) in spent.items() if n})
-    report(args, rows, {k: round(1000 * s / n, 2) for k, (s, n) in spent.items() if n})
+            report(args, rows, spent)
+    report(args, rows, spent)
 
 
 if __name__ == "__main__":

@@ -137,6 +137,10 @@ def test_the_readme_opens_with_the_install_and_run_and_the_test_commands():
     assert 'pip install -e ".[test]" && python -m pytest' in head
     assert "python scripts/reproduce.py --seeds 0 1 2" in head
     assert "Nishant Mohanty" in head and "Suresh Sundaram" in head
+    # right for a CPU machine as written (PyPI's torch on Linux is the CUDA build), and CI installs the same way
+    cpu_torch = "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu"
+    assert head.count(cpu_torch) == 2 and "Python >= 3.11" in head
+    assert cpu_torch.replace("pip install", "pip install --quiet") in (ROOT / ".ci" / "run").read_text()
 
 
 def test_every_relative_link_of_the_readme_and_the_docs_resolves():

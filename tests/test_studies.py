@@ -84,8 +84,26 @@ def test_the_deviations_study_trains_one_value_apart_and_skips_what_results_alre
     assert all("eval.bank=tuning" in step.command for step in steps.values())  # never the test bank
     assert {"row7_default_0", "row7_paper_0"} <= set(steps)  # PFM alone at both gains
     (tmp_path / "out").mkdir()
-    (tmp_path / "out" / "row3_seed1.json").write_text("{}")  # measured already, in results/
-    (tmp_path / "out" / "row7.json").write_text("{}")
+    (tmp_path / "out" / "deviations.json").write_text(json.dumps([{"row": 3, "seed": 1}, {"row": 7, "seed": None}]))
     names = {s.name for s in deviations.plan(args).steps()}
     assert "train_row3_seed1" not in names and "train_row3_seed0" in names
     assert not any(n.startswith("row7") for n in names)
+
+
+def test_the_oracle_study_plays_each_chunk_once_and_pairs_the_oracle_with_the_best_planner(tmp_path, capsys):
+    import oracle
+
+    argv = ["--rows", "pfm", "oracle_20", "--strategies", "intercept", "--cells", "10", "--episodes", "3",
+            "--chunk", "2", "--jobs", "1", "--out", str(tmp_path)]
+    oracle.main(argv)
+    rows = (tmp_path / "episodes.csv").read_text().splitlines()
+    assert len(rows) == 1 + 2 * 3 and rows[0].startswith("row,strategy,cell,seed,escaped")
+    assert [r.split(",")[3] for r in rows[1:4]] == ["7000000", "7000001", "7000002"]  # the test bank's first
+    found = json.loads((tmp_path / "oracle.json").read_text())
+    cell = next(c for c in found["cells"] if c["row"] == "oracle_20")
+    assert cell["best_planner"] == "pfm" and cell["episodes"] == 3 and cell["verdict"] in ("above", "tied", "below")
+    assert set(found["spent"]) == {"pfm/intercept/V1.0_R1.0_m10", "oracle_20/intercept/V1.0_R1.0_m10"}
+    capsys.readouterr()
+    oracle.main(argv)  # everything played: nothing again
+    assert "0 chunks to play" in capsys.readouterr().out
+    assert (tmp_path / "episodes.csv").read_text().splitlines() == rows

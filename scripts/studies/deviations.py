@@ -8,8 +8,8 @@ cells V' = R' = 1, where the differences show; the planner's gains with PFM alon
     python scripts/studies/deviations.py --rows 2 --seeds 0 --episodes 20 --train-override train.episodes=5 \\
         --work outputs/deviations_try --out outputs/deviations_try/report                       # a few minutes
 
-Each finished (row, seed) is written to ``<out>/row<k>_seed<s>.json`` at once and never played again: the study
-continues from the files committed under results/, whatever machine or session ran the rest. The default runs are the
+Each finished (row, seed) joins ``<out>/deviations.json`` at once and is never played again: the study continues
+from the file committed under results/, whatever machine or session ran the rest. The default runs are the
 reproduction's (``--reuse``: its runs/sr2l_seed<s>, trained by the same command) where they exist.
 """
 
@@ -43,8 +43,10 @@ def default_run(args, seed: int) -> Path:
     return found if found and (found / "metrics.json").is_file() else args.work / "runs" / f"default_seed{seed}"
 
 
-def record_file(args, row: int, seed: int | None) -> Path:
-    return args.out / (f"row{row}.json" if seed is None else f"row{row}_seed{seed}.json")
+def measured(args) -> dict:
+    """The finished records of ``<out>/deviations.json`` by (row, seed)."""
+    path = args.out / "deviations.json"
+    return {(r["row"], r["seed"]): r for r in json.loads(path.read_text())} if path.is_file() else {}
 
 
 def seeds_of(args, row: int) -> list[int | None]:
@@ -52,11 +54,11 @@ def seeds_of(args, row: int) -> list[int | None]:
 
 
 def plan(args) -> Plan:
-    steps = Plan()
+    steps, done = Plan(), measured(args)
     for row in args.rows:
         _, overrides, agent = DEVIATIONS[row]
         for seed in seeds_of(args, row):
-            if record_file(args, row, seed).is_file():  # measured already (here or on another machine)
+            if (row, seed) in done:  # measured already (here or on another machine)
                 continue
             if agent == "planner":
                 for label, chosen in (("default", ["planner=pfm"]), ("paper", overrides)):
@@ -96,14 +98,15 @@ def compared(default_folder: Path, paper_folder: Path) -> dict | None:
                                      "p": r["p_vs_paper"], "verdict": r["vs_paper"]} for r in default}}
 
 
-def record(args) -> None:
-    """Each (row, seed) whose evaluations are complete, written to its own file in ``args.out``."""
+def record(args) -> list[dict]:
+    """Every finished record: those of ``<out>/deviations.json`` and each (row, seed) whose evaluations are now
+    complete in the work folder, written there at once."""
     args.out.mkdir(parents=True, exist_ok=True)
+    done = measured(args)
     for row in args.rows:
         what, overrides, agent = DEVIATIONS[row]
         for seed in seeds_of(args, row):
-            path = record_file(args, row, seed)
-            if path.is_file():
+            if (row, seed) in done:
                 continue
             if agent == "planner":
                 found = {"pfm": compared(args.work / "eval" / f"row{row}" / "default",
@@ -112,15 +115,17 @@ def record(args) -> None:
                 found = {policy: compared(args.work / "eval" / f"default_seed{seed}" / policy,
                                           args.work / "eval" / f"row{row}_seed{seed}" / policy) for policy in POLICIES}
             if all(found.values()):
-                write_json({"row": row, "what": what, "paper": overrides, "seed": seed, "bank": BANK,
-                            "episodes": args.episodes, "cells": [cell_name({"speed_ratio": v, "sensing_ratio": r,
-                                                                            "pursuers": m}) for v, r, m in CELLS],
-                            "policies": found}, path)
+                done[row, seed] = {"row": row, "what": what, "paper": overrides, "seed": seed, "bank": BANK,
+                                   "episodes": args.episodes,
+                                   "cells": [cell_name({"speed_ratio": v, "sensing_ratio": r, "pursuers": m})
+                                             for v, r, m in CELLS], "policies": found}
+                write_json(sorted(done.values(), key=lambda r: (r["row"], -1 if r["seed"] is None else r["seed"])),
+                           args.out / "deviations.json")
+    return list(done.values())
 
 
 def report(args) -> None:
-    record(args)
-    records = [json.loads(p.read_text()) for p in sorted(args.out.glob("row*.json"))]
+    records = record(args)
     table = []
     for number in DEVIATIONS:
         mine = sorted((r for r in records if r["row"] == number), key=lambda r: -1 if r["seed"] is None else r["seed"])
@@ -142,7 +147,6 @@ def report(args) -> None:
              *markdown_table(["row", "what", "the paper's value", "policy", "seeds", "default, % per seed",
                               "paper's value, % per seed", "default vs paper's value, cells per seed"], table)]
     (args.out / "deviations.md").write_text("\n".join(lines) + "\n")
-    (args.out / "deviations.json").write_text(json.dumps(records, indent=2) + "\n")
 
 
 def argument_parser():

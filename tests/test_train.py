@@ -1,6 +1,8 @@
 import json
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -120,8 +122,10 @@ def test_ctrl_c_saves_a_checkpoint_that_resumes(tmp_path, monkeypatch, smoke):
     assert done["train"]["episodes"] == 3 and done["train"]["num_timesteps"] > state["num_timesteps"]
 
 
-def test_sigterm_saves_a_checkpoint_says_how_to_resume_and_leaves_the_handler_as_it_was(tmp_path, monkeypatch,
-                                                                                      smoke):
+@pytest.mark.parametrize("signame, said, code", [("SIGTERM", r"terminated \(SIGTERM\)", 143),
+                                                  ("SIGINT", "interrupted", 130)])
+def test_sigterm_and_ctrl_c_save_a_checkpoint_say_how_to_resume_and_leave_the_handler_as_it_was(
+        tmp_path, monkeypatch, smoke, signame, said, code):
     import os
     import signal
 
@@ -129,14 +133,14 @@ def test_sigterm_saves_a_checkpoint_says_how_to_resume_and_leaves_the_handler_as
         def end_episode(self, info):
             super().end_episode(info)
             if len(self.rows) == 2:
-                os.kill(os.getpid(), signal.SIGTERM)  # as SLURM sends it before a preemption or the time limit
+                os.kill(os.getpid(), getattr(signal, signame))  # SLURM's SIGTERM before a preemption, or Ctrl-C
 
     before = signal.getsignal(signal.SIGTERM)
     monkeypatch.setattr(train_mod, "EpisodeLogger", Terminating)
-    with pytest.raises(Interrupted, match=rf"^terminated \(SIGTERM\) after 2 episodes; checkpoint saved. Continue "
+    with pytest.raises(Interrupted, match=rf"^{said} after 2 episodes; checkpoint saved. Continue "
                                           rf"with: python -m cep.train resume={tmp_path}$") as stopped:
         train(smoke("train.episodes=5", "train.checkpoint_every=0"), tmp_path)
-    assert stopped.value.exit_code == 143 and signal.getsignal(signal.SIGTERM) is before
+    assert stopped.value.exit_code == code and signal.getsignal(signal.SIGTERM) is before
     _, state = latest_checkpoint(tmp_path)
     assert state["episodes"] == 2
     monkeypatch.undo()
@@ -242,3 +246,74 @@ def test_a_full_disk_at_a_checkpoint_ends_in_one_line_naming_the_path_and_the_ch
     assert stopped.value.exit_code == 1 and state["episodes"] == 1
     monkeypatch.undo()
     assert train(smoke("train.episodes=4"), tmp_path)["train"]["episodes"] == 4
+
+
+def _submitit_task(folder: Path) -> int | None:
+    """The pid of the task process submitit's local executor runs for a job under ``folder`` (Linux)."""
+    for proc in Path("/proc").iterdir():
+        try:
+            environ = (proc / "environ").read_bytes().split(b"\0")
+        except (OSError, ValueError):
+            continue
+        command = next((e for e in environ if e.startswith(b"SUBMITIT_LOCAL_COMMAND=")), b"")
+        if b"SUBMITIT_LOCAL_GLOBALID=0" in environ and str(folder).encode() in command:
+            return int(proc.name)
+    return None
+
+
+@pytest.mark.slow
+def test_a_job_the_cluster_preempts_saves_a_checkpoint_is_requeued_and_resumes_by_itself(tmp_path, root):
+    """On the submitit launcher (its local executor here, SLURM's signal USR2 sent by hand, as SLURM sends it before a
+    preemption): the training checkpoints, submitit requeues the job, and the job resumes and finishes the budget."""
+    import os
+    import signal
+    import time
+
+    from cep.runs.config import ConfigError
+
+    cmd = [sys.executable, "-m", "cep.train", "-m", "hydra/launcher=local_cluster", "debug=smoke",
+           "train.episodes=12", "train.checkpoint_every=1", f"hydra.sweep.dir={tmp_path}"]
+    proc = subprocess.Popen(cmd, cwd=root, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline, episodes = time.time() + 300, 0
+    while episodes < 2 and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+        try:
+            run = next(p for p in tmp_path.iterdir() if p.name.startswith("0_"))  # the sweep's one job
+            episodes = latest_checkpoint(run)[1]["episodes"]
+        except (StopIteration, ConfigError):
+            pass
+    task = _submitit_task(tmp_path)
+    assert episodes >= 2 and task, proc.communicate()[0][-3000:]
+    os.kill(task, signal.SIGUSR2)
+    out = proc.communicate(timeout=600)[0]
+    assert proc.returncode == 0, out[-3000:]
+    log = (run / "train.log").read_text()
+    stopped = int(re.search(r"stopped by the cluster after (\d+) episodes", log).group(1))
+    assert f"resuming {run} at {stopped} episodes" in log and 2 <= stopped < 12
+    assert json.loads((run / "metrics.json").read_text())["train"]["episodes"] == 12
+
+
+@pytest.mark.parametrize("where", ["write_episodes", "copy_file"])  # the episode record, the final model
+def test_a_read_only_run_folder_after_training_ends_in_one_line_and_resume_finishes_the_run(tmp_path, monkeypatch,
+                                                                                             smoke, where):
+    import errno
+
+    def read_only(*args, **kwargs):  # root ignores file modes, so the fault is injected as the OS would raise it
+        raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / "model.zip"))
+
+    monkeypatch.setattr(train_mod, where, read_only)
+    with pytest.raises(Interrupted) as stopped:
+        train(smoke("train.episodes=2"), tmp_path)
+    kept, state = latest_checkpoint(tmp_path)
+    assert str(stopped.value) == (f"could not write {tmp_path / 'model.zip'}: Read-only file system; the last "
+                                  f"complete checkpoint, {kept}, is kept. Continue with: python -m cep.train "
+                                  f"resume={tmp_path}") and state["episodes"] == 2
+    monkeypatch.undo()
+    assert train(smoke("train.episodes=2"), tmp_path)["train"]["episodes"] == 2
+
+
+def test_a_run_folder_whose_parent_is_a_file_ends_in_one_line(tmp_path, smoke):
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(Interrupted, match=r"^could not write .*a_file/run: Not a directory; no complete checkpoint "
+                                          r"was written yet: the run starts again$"):
+        train(smoke("train.episodes=2"), tmp_path / "a_file" / "run")

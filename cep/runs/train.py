@@ -278,6 +278,11 @@ def _learn(cfg: TrainRun, env_kwargs: dict, run_dir: Path):
         raise Interrupted(f"{'terminated (SIGTERM)' if terminated else 'interrupted'} after {len(rows)} episodes; "
                           f"checkpoint saved. Continue with: python -m cep.train resume={run_dir}",
                           128 + signal.SIGTERM if terminated else 130) from None
+    except SystemExit:  # submitit's handler of a preemption or time-out signal, which has requeued the job
+        checkpoint(model)
+        log.warning("stopped by the cluster after %d episodes: checkpoint saved in %s; the requeued job continues "
+                    "from it", len(rows), run_dir)
+        raise
     _last_update(model)
     callback.finish()
     wall, walls = time.perf_counter() - start, segments()

@@ -12,5 +12,8 @@ tasks_per_node: 1
 nodes: 1
 partition: null
 array_parallelism: 64
+# a job that reaches its time limit gets USR2 signal_delay_s before it, checkpoints and is requeued (at most this
+# many times), resuming from the checkpoint; a preempted one is requeued however often
+max_num_timeout: 3
 setup:
   - export OMP_NUM_THREADS=1

@@ -1,6 +1,5 @@
 """``python -m cep.train``: the training command; the code lives in :mod:`cep.runs.train`."""
 
-from cep.runs.train import *  # noqa: F401,F403
 from cep.runs.train import main
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import pymunk
 
 from cep.sim.arena import Arena
 from cep.sim.geometry import ray_directions
-from cep.sim.sensors import lidar_ranges
+from cep.sim.sensors import candidate_rays, cast_rays, ray_ends
 from cep.sim.world import PURSUER_QUERY_FILTER, World
 
 
@@ -20,11 +20,13 @@ def _world_with(pursuers):
 
 
 def _lidar(pursuers, n_rays=72, max_range=15.0):
+    """z_k of each ray from the origin and the number of rays cast, as the env senses (culling, then pymunk)."""
     world, p = _world_with(pursuers)
-    origin = np.zeros(2)
-    offsets = p - origin
-    return lidar_ranges(world, origin, ray_directions(n_rays), max_range, offsets,
-                        np.hypot(offsets[:, 0], offsets[:, 1]), 1.0)
+    origin, directions = np.zeros(2), ray_directions(n_rays)
+    cast = candidate_rays(directions, p - origin, np.hypot(p[:, 0], p[:, 1]), max_range, 1.0)
+    ends = np.empty((len(cast), 2))
+    ray_ends(origin, directions, max_range, cast, ends)
+    return cast_rays(world, origin, ends, max_range, cast, n_rays), len(cast)
 
 
 def test_lidar_hits_a_circle_at_the_analytic_range():

@@ -45,21 +45,6 @@ def ray_ends(origin, directions, max_range, cast, out):
         out[j, 0], out[j, 1] = origin[0] + max_range * directions[k, 0], origin[1] + max_range * directions[k, 1]
 
 
-def lidar_ranges(world: World, origin: np.ndarray, directions: np.ndarray, max_range: float,
-                 offsets: np.ndarray, distances: np.ndarray, pursuer_radius: float) -> tuple[np.ndarray, int]:
-    """z_i: range to the first pursuer along each ray, ``max_range`` where nothing is hit.
-
-    ``offsets`` (m, 2) and ``distances`` (m,) are the pursuer centres relative to ``origin``.
-    Returns the ranges and the number of rays cast. Only a ray within the angular half-width
-    ``asin(r / d)`` of a pursuer centre at distance ``d <= max_range + r`` can hit it, so only those
-    are cast (culling); the query itself is pymunk's, against pursuer shapes only.
-    """
-    cast = candidate_rays(directions, offsets, distances, float(max_range), float(pursuer_radius))
-    ends = np.empty((len(cast), 2))
-    ray_ends(origin, directions, float(max_range), cast, ends)
-    return cast_rays(world, origin, ends, max_range, cast, len(directions)), len(cast)
-
-
 def cast_rays(world: World, origin: np.ndarray, ends: np.ndarray, max_range: float, cast: np.ndarray,
               n_rays: int) -> np.ndarray:
     """z_k for each of ``n_rays`` rays: pymunk's segment query from ``origin`` to ``ends[j]`` along ray ``cast[j]``,

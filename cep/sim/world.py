@@ -29,7 +29,6 @@ from pymunk._chipmunk import lib as _cp
 
 BOUNDARY_CATEGORY = 0b001
 PURSUER_CATEGORY = 0b010
-EVADER_CATEGORY = 0b100
 
 #: the LIDAR's filter: it sees pursuer shapes only (pymunk 7 queries would include sensors otherwise)
 PURSUER_QUERY_FILTER = pymunk.ShapeFilter(mask=PURSUER_CATEGORY)

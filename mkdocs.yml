@@ -38,6 +38,7 @@ nav:
       - The actor alone: results/actor-alone.md
       - Planners as scaffolds: results/planners.md
       - Harder pursuers: results/pursuers.md
+      - The oracle's ceiling: results/oracle.md
       - Tuning-bank studies: results/tuning.md
       - Long horizon: results/long-horizon.md
       - Ablations: results/ablations.md

@@ -16,7 +16,8 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from cep.runs.config import ConfigError, load_run_config, save_run_config
+from cep.runs.config import ConfigError
+from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.distil import distil_deployed
 from cep.runs.train import BEFORE_DISTIL
 

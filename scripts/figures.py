@@ -16,7 +16,7 @@ from pathlib import Path
 
 from cep.agents.policies import SR2L_MODES, load_policy
 from cep.analysis.figures import episode_figures, monte_carlo_figure
-from cep.runs.config import load_run_config
+from cep.runs.run_files import load_run_config
 from cep.runs.episodes import read_episodes
 
 

@@ -45,7 +45,7 @@ from cep.analysis.report import (add_paired, collect_cells, collect_results, def
                                  write_table1)
 from cep.runs.banks import named_bank
 from cep.runs.command_line import quote_override
-from cep.runs.config import load_run_config
+from cep.runs.run_files import load_run_config
 from cep.runs.episodes import read_episodes
 from cep.runs.records import code_version, copy_file, portable, write_json, write_rows
 from cep.runs.scheduler import Step, run_steps

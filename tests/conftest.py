@@ -77,7 +77,7 @@ def run_folder():
     """``run_folder(cfg, folder)``: ``folder`` made a run folder of ``cfg`` (its config.yaml and an untrained
     model.zip),
     enough for the commands to load and play it; returns the folder."""
-    from cep.runs.config import save_run_config
+    from cep.runs.run_files import save_run_config
     from cep.runs.train import build_model, make_vec_env
 
     def make(cfg, folder):

@@ -68,7 +68,7 @@ def test_with_both_damaged_resume_is_refused_with_each_reason(copy, name):
 
 
 def _smoke_cfg(folder):
-    from cep.runs.config import load_run_config
+    from cep.runs.run_files import load_run_config
     from dataclasses import replace
 
     cfg = load_run_config(folder)

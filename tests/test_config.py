@@ -10,8 +10,8 @@ from omegaconf import OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
 
 from cep.agents.sr2l import Scaffold
-from cep.runs.config import CONF_DIR, ConfigError, EvaluateRun, TrainRun, check_environment, load_run_config, \
-    save_run_config
+from cep.runs.config import CONF_DIR, ConfigError, EvaluateRun, TrainRun, check_environment
+from cep.runs.run_files import CONFIG_VERSION, VERSION_KEY, load_run_config, save_run_config
 from cep.sim.env import ConfinementEscapeEnv
 
 def options(group):
@@ -259,6 +259,9 @@ def test_an_older_run_without_a_scaffold_loads_whatever_scaffold_defaults_it_rec
     saved.agent.scaffold.beta = 10.0
     OmegaConf.save(saved, tmp_path / "config.yaml")
     assert load_run_config(tmp_path) == cfg
+    del saved[VERSION_KEY]  # as the files before the stamp
+    OmegaConf.save(saved, tmp_path / "config.yaml")
+    assert load_run_config(tmp_path) == cfg
 
 
 def test_a_run_saved_before_a_key_existed_loads_with_the_value_it_used(tmp_path, compose):
@@ -268,12 +271,31 @@ def test_a_run_saved_before_a_key_existed_loads_with_the_value_it_used(tmp_path,
     save_run_config(cfg, tmp_path / "config.yaml")
     saved = OmegaConf.load(tmp_path / "config.yaml")
     del saved.env["observation"], saved.agent.scaffold["imitate"], saved.agent.scaffold["lookahead"]
+    del saved[VERSION_KEY]  # the files of version 0, before the stamp
     OmegaConf.save(saved, tmp_path / "config.yaml")
     loaded = load_run_config(tmp_path)
     assert (loaded.env.observation, loaded.agent.scaffold.imitate, loaded.agent.scaffold.lookahead) == (
         "state", 0.0, 1)
     loaded.env.observation, loaded.agent.scaffold.imitate, loaded.agent.scaffold.lookahead = "channels", 1.0, 2
     assert loaded == cfg
+
+
+def test_a_run_config_carries_its_layout_version_and_one_of_a_newer_cep_is_refused(tmp_path, compose):
+    save_run_config(compose("pursuers=12"), tmp_path / "config.yaml")
+    saved = OmegaConf.load(tmp_path / "config.yaml")
+    assert saved[VERSION_KEY] == CONFIG_VERSION == 1
+    saved[VERSION_KEY] = CONFIG_VERSION + 1
+    OmegaConf.save(saved, tmp_path / "config.yaml")
+    with pytest.raises(ConfigError, match=rf"^run folder='{tmp_path}': its config.yaml is of layout "
+                                          rf"cep_config_version=2; this cep reads 0 to 1 \(a newer cep wrote it\?\)$"):
+        load_run_config(tmp_path)
+
+
+def test_the_committed_models_of_the_results_load_as_version_0(root):
+    for run in sorted((root / "results" / "paper" / "models").iterdir()):
+        if (run / "config.yaml").is_file():
+            assert VERSION_KEY not in (run / "config.yaml").read_text()  # written before the stamp
+            assert load_run_config(run).env.observation == "channels"
 
 
 @pytest.mark.parametrize("launcher, target", [("slurm", "SlurmLauncher"), ("local_cluster", "LocalLauncher"),

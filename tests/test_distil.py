@@ -134,7 +134,7 @@ def _script(root):
 
 
 def test_the_script_distils_a_finished_run_into_a_new_folder(root, smoke, run_folder, tmp_path):
-    from cep.runs.config import load_run_config
+    from cep.runs.run_files import load_run_config
 
     script = _script(root)
     run = run_folder(smoke("pursuers=10"), tmp_path / "run")

@@ -350,7 +350,8 @@ def test_help_lists_the_groups_the_main_keys_and_examples(tmp_path, entry, words
 
 def test_an_impossible_bound_never_passes_the_schema():
     """The limits hold at their edges: the largest allowed value passes, one more is refused."""
-    from cep.runs.config import EvalConfig, SEED_MAX
+    from cep.runs.config import EvalConfig
+    from cep.runs.limits import SEED_MAX
 
     EvalConfig(seed=SEED_MAX - 199, episodes=200).check()
     with pytest.raises(ParameterError, match="eval.seed"):

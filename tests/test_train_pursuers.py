@@ -110,7 +110,7 @@ def test_an_evader_trains_against_a_chosen_strategy(tmp_path, smoke):
 
     metrics = train(smoke("pursuit=intercept", "train.cells=table1"), tmp_path)
     assert metrics["env"]["pursuit"] == {"_target_": "cep.sim.pursuit.Intercept"} and metrics["train"]["episodes"] == 3
-    from cep.runs.config import load_run_config
+    from cep.runs.run_files import load_run_config
 
     assert load_run_config(tmp_path).pursuit == {"_target_": "cep.sim.pursuit.Intercept"}
 

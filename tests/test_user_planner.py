@@ -52,7 +52,7 @@ def test_a_planner_of_ones_own_module_trains_sr2l_and_is_evaluated_without_editi
     assert list((tmp_path / "runs" / "gap_alone_gif").glob("*.gif"))  # cep.rollout played the user's planner
     trained = json.loads((tmp_path / "runs" / "gap" / "metrics.json").read_text())
     assert trained["policy"] == "sr2l" and trained["train"]["episodes"] == 3
-    from cep.runs.config import load_run_config
+    from cep.runs.run_files import load_run_config
 
     sys.path.insert(0, str(tmp_path))
     try:

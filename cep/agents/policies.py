@@ -113,7 +113,7 @@ def model_path(path: str | Path) -> Path:
 
 def file_version(path: str | Path) -> tuple[str, int, int, int]:
     """What tells one version of a file from another, for the per-process caches of what a run folder holds (its
-    model's kind here, its config in :func:`cep.runs.config.load_run_config`): real path, inode, mtime, size."""
+    model's kind here, its config in :func:`cep.runs.run_files.load_run_config`): real path, inode, mtime, size."""
     stat = Path(path).stat()
     return str(Path(path).resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_size
 

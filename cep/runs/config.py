@@ -1,7 +1,8 @@
-"""Typed configuration: dataclass schemas for Hydra, their checks, run-config files.
+"""Typed configuration: dataclass schemas for Hydra and their checks (a run folder's config file:
+:mod:`cep.runs.run_files`).
 
-Plain dataclasses; with :mod:`cep.runs.command_line` (the command lines' front end on Hydra), the one module of the
-package that imports Hydra or OmegaConf (lazily).
+Plain dataclasses; with :mod:`cep.runs.command_line` (the command lines' front end on Hydra) and
+:mod:`cep.runs.run_files`, the modules of the package that import Hydra or OmegaConf (lazily).
 Hydra composes ``cep/conf/train.yaml`` or ``cep/conf/evaluate.yaml`` (the repository's ``conf/``,
 shipped in the package as ``cep.conf``) onto :class:`TrainRun` or :class:`EvaluateRun`;
 :func:`to_config` then refuses keys the schema does not have, builds the dataclasses and checks
@@ -18,10 +19,7 @@ change. :func:`cep.runs.command_line.hydra_entry` composes and checks every job 
 
 from __future__ import annotations
 
-import copy
-import functools
 import math
-import os
 import re
 import typing
 from contextlib import contextmanager
@@ -30,8 +28,12 @@ from pathlib import Path
 from typing import Any, List, Mapping, Optional, Sequence
 
 import cep.conf
-from cep.agents.policies import SR2L_MODES, file_version
+from cep.agents.policies import SR2L_MODES
 from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
+from cep.runs.limits import (SEED_MAX, MEMORY_FRACTION, MAX_NET_WIDTH, MAX_NET_DEPTH, MAX_GRADIENT_STEPS,
+                              MAX_TRAIN_FREQ, MAX_ENT_COEF, MAX_ENVS, MAX_EVAL_BATCH, MAX_EPISODES, MAX_T_MAX,
+                              MAX_STATE_SCALE, MIN_K_S, MAX_REWARD_TERM, MAX_TORCH_THREADS, MAX_EVADER_STEP,
+                              machine_memory, check_device, transition_bytes, net_bytes, batch_bytes)
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks, plugins
@@ -55,38 +57,6 @@ DISTIL_LOSSES = ("mse", "direction")
 CONF_PACKAGE = "cep.conf"
 CONF_DIR = Path(cep.conf.__file__).resolve().parent
 
-# -- limits where there is no natural bound, so that nothing large is allocated or run by mistake -------------
-#: numpy's legacy seeding (SB3's set_random_seed) takes seeds in [0, 2^32 - 1]; so does every seed of a run
-SEED_MAX = 2**32 - 1
-#: the replay buffer, a sampled batch and the networks together must fit in this fraction of the machine's memory
-MEMORY_FRACTION = 0.5
-#: a hidden layer's width and the number of hidden layers: 8 layers of 4096 (SAC's five nets) hold ~2.7 GB
-MAX_NET_WIDTH, MAX_NET_DEPTH = 4096, 8
-#: gradient steps per update: 1000 at 64x64 nets take ~1 s of every env step
-MAX_GRADIENT_STEPS = 1000
-#: env steps between updates: 10^5 steps are ~300 default episodes without learning
-MAX_TRAIN_FREQ = 100_000
-#: SAC's losses are float32: an entropy coefficient above 1e6 drowns the reward (~1 a step) and can overflow
-MAX_ENT_COEF = 1e6
-#: envs stepped in one process (DummyVecEnv): beyond the cores, more envs are only slower
-MAX_ENVS = 64
-#: episodes run in lockstep by an evaluation (that many envs built at once)
-MAX_EVAL_BATCH = 1024
-#: every episode's record is held in memory and written to episodes.csv (~300 B each)
-MAX_EPISODES = 10_000_000
-#: steps before time-out: SB3's step budget train.episodes * t_max * n_envs must stay an int64
-MAX_T_MAX = 10_000_000
-#: the observation is float32 and only the ratio of the weights matters: K_s, W_l, W_b within [.., 1e6]
-MAX_STATE_SCALE, MIN_K_S = 1e6, 1e-6
-#: SB3 stores rewards as float32: a bonus or a penalty beyond 1e6 swamps the per-step reward (~1)
-MAX_REWARD_TERM = 1e6
-#: torch.set_num_threads
-MAX_TORCH_THREADS = 256
-#: the evader's longest step Ve_max * dt (m): rewards are differences of distances, stored as float32 by SB3;
-#: a step of 1e6 m leaves any arena (within 1e5 m of the origin, cep.sim.arena.MAX_EXTENT) at once
-MAX_EVADER_STEP = 1e6
-
-
 class ConfigError(ParameterError):
     """An impossible configuration value; the message names the config key, the value and what is allowed."""
 
@@ -105,42 +75,6 @@ def config_keys(prefix: str = "", rename: Mapping[str, str] | None = None):
     except ParameterError as err:
         key = (rename or {}).get(err.name) or f"{prefix}{err.name}"
         raise ConfigError(key, err.value, err.allowed) from None
-
-
-def machine_memory() -> int:
-    """Bytes of memory this process may use: the machine's, or its cgroup's limit when lower."""
-    total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    for limit_file in ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"):
-        try:
-            text = Path(limit_file).read_text().strip()
-        except OSError:
-            continue
-        if text.isdigit():
-            total = min(total, int(text))
-    return total
-
-
-def check_device(name: str, device: Any) -> str:
-    """``cpu``; ``cuda`` or ``cuda:N`` where torch sees CUDA (and N < its device count); ``mps`` where available."""
-    allowed = "must be cpu, cuda, cuda:<N> or mps"
-    checks.require(isinstance(device, str), name, device, allowed)
-    if device == "cpu":
-        return device
-    import torch
-
-    cuda = re.fullmatch(r"cuda(?::(\d+))?", device)
-    if cuda:
-        checks.require(torch.cuda.is_available(), name, device,
-                       f"CUDA is not available on this machine (torch {torch.__version__}): use device=cpu")
-        count = torch.cuda.device_count()
-        checks.require(cuda.group(1) is None or int(cuda.group(1)) < count, name, device,
-                       f"this machine has {count} CUDA device(s): cuda:0 to cuda:{count - 1}")
-        return device
-    if device == "mps":
-        checks.require(torch.backends.mps.is_available(), name, device,
-                       "MPS is not available on this machine: use device=cpu")
-        return device
-    raise ParameterError(name, device, allowed)
 
 
 @dataclass
@@ -251,26 +185,6 @@ class EnvConfig:
         previous D_l."""
         values_per_ray = {"state": 1, "channels": 2, "motion": 3}[self.observation]  # checked in check()
         return values_per_ray * self.n_rays + (0 if self.observation == "state" else 1)  # + t_f
-
-
-def transition_bytes(obs_size: int) -> int:
-    """Bytes of one replay-buffer transition: obs and next obs (float32 each), action (2), reward, done, timeout."""
-    return (2 * obs_size + 5) * 4
-
-
-def net_bytes(obs_size: int, net_arch: Sequence[int]) -> int:
-    """Bytes of SAC's networks: actor, two critics and their two targets, with gradients and Adam's two moments."""
-    def params(inputs: int, outputs: int) -> int:
-        sizes = [inputs, *net_arch, outputs]
-        return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:]))
-
-    actor, critic = params(obs_size, 4), params(obs_size + 2, 1)  # the actor: mean and log-std of 2 actions
-    return 4 * (4 * actor + 2 * critic * 5)  # trained nets x4 (weights, grads, 2 moments); targets x1
-
-
-def batch_bytes(obs_size: int, batch_size: int, net_arch: Sequence[int]) -> int:
-    """Bytes of one gradient step's batch: the sampled transitions and ~12 layers' activations kept for backward."""
-    return batch_size * (transition_bytes(obs_size) + 12 * 4 * sum(net_arch))
 
 
 @dataclass
@@ -923,62 +837,3 @@ def _omegaconf_error(err) -> ConfigError:
     key = re.sub(r"\[\d+\]$", "", getattr(err, "full_key", None) or "config")
     value = getattr(err, "value", None)
     return ConfigError(key, value if value is not None else "?", getattr(err, "msg", str(err)).splitlines()[0])
-
-
-def save_run_config(cfg: Config, path: str | Path) -> None:
-    """The resolved, typed config of a run: what ``resume=`` and ``cep.evaluate model=`` read back."""
-    from omegaconf import OmegaConf
-
-    Path(path).write_text(OmegaConf.to_yaml(OmegaConf.structured(cfg)))
-
-
-#: keys a run's config.yaml may lack because it was written before they existed, with the value such a run used
-#: (the defaults now differ: without this an older run would load with another observation or scaffold)
-KEYS_BEFORE_THEY_EXISTED = {"env.observation": "state", "agent.scaffold.imitate": 0.0, "agent.scaffold.lookahead": 1,
-                            "eval.bank": "tuning"}
-
-
-def _as_today(raw) -> None:
-    """A run config written before the planner was a config group (agent.planner.k_p / k_b, agent=pfm), in the
-    current keys: the same potential field as ``planner``, agent=planner for the planner alone."""
-    agent = raw.get("agent")
-    if agent is None:
-        return
-    if "planner" in agent and "planner" not in raw:
-        raw["planner"] = {"_target_": DEFAULT_PLANNER["_target_"], **agent["planner"]}
-    if "planner" in agent:
-        del agent["planner"]
-    if agent.get("name") == "pfm":
-        agent["name"] = "planner"
-
-
-def load_run_config(run_dir: str | Path) -> TrainRun:
-    """The typed config a run folder was made with (its ``config.yaml``), checked again.
-
-    Read once per process and file version (a sweep's every cell asks for its model's run): a copy each call."""
-    path = Path(run_dir) / "config.yaml"
-    if not path.is_file():
-        raise ConfigError("run folder", str(run_dir), "no config.yaml there; not a cep run folder")
-    return copy.deepcopy(_read_run_config(str(run_dir), *file_version(path)))
-
-
-@functools.lru_cache(maxsize=32)
-def _read_run_config(run_dir: str, path: str, *version: int) -> TrainRun:
-    from omegaconf import OmegaConf
-
-    try:
-        raw = OmegaConf.load(path)
-    except Exception as err:  # yaml's errors are of several types
-        raise ConfigError("run folder", run_dir, f"its config.yaml cannot be read: {err}") from None
-    agent = raw.get("agent") if OmegaConf.is_dict(raw) else None
-    if OmegaConf.is_dict(agent):
-        _as_today(raw)
-    if OmegaConf.is_dict(agent) and agent.get("name") != "sr2l" and "scaffold" in agent:
-        # the scaffold took no part in this run: its values are the defaults of the version that wrote the file
-        del agent["scaffold"]
-    for key, then in KEYS_BEFORE_THEY_EXISTED.items():
-        parent, _, leaf = key.rpartition(".")
-        section = OmegaConf.select(raw, parent) if OmegaConf.is_dict(raw) else None
-        if OmegaConf.is_dict(section) and leaf not in section:
-            section[leaf] = then
-    return to_config(raw, TrainRun)

@@ -83,7 +83,8 @@ def main(argv: list[str] | None = None) -> dict:
     args = parser.parse_args(argv)
 
     if args.model:
-        from cep.runs.config import ConfigError, load_run_config
+        from cep.runs.config import ConfigError
+        from cep.runs.run_files import load_run_config
 
         try:
             env_kwargs = load_run_config(args.model.parent).env_kwargs()

@@ -43,10 +43,11 @@ from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
     write_episodes
 from cep.runs.command_line import hydra_entry, precheck, quote_override
-from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get, load_run_config, save_run_config
+from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import copy_file, save_model, sha256_file, write_json
+from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.paper import table1_cells
 from cep.runs.selection import LAST_MODEL, SELECTED_MODEL, Selection
 from cep.runs.shaping import CapturePenalty, CellMixture, EpisodeStarts, TrainingStarts, capture_penalty_function

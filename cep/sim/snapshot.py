@@ -28,9 +28,8 @@ class Snapshot:
     ``rng``: the env's generator as the reset found it (before its draws); ``options``: the reset's options;
     ``actions``: (t, 2) float64, the actions stepped; ``external``: (t, m, 2) what the PettingZoo env's pursuers
     were told (:class:`cep.sim.pursuit.Commanded`), or None; ``commands``: (t, m, 2) the pursuers' commanded
-    velocities; ``episode``: a token drawn at the episode's reset, so that the env
-    that plays it continues from where it is without playing it again; ``fingerprint``: a digest of the state reached, which a
-    restore checks.
+    velocities; ``episode``: a token drawn at the episode's reset, so that the env that plays it continues from where
+    it is without playing it again; ``fingerprint``: a digest of the state reached, which a restore checks.
     """
 
     rng: np.random.Generator

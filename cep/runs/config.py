@@ -272,6 +272,12 @@ class SACConfig:
                 "ent_coef": ent_coef if ent_coef.startswith("auto") else float(ent_coef)}
 
 
+def group_options(group: str) -> list[str]:
+    """The options of a config group, ``conf/<group>/*.yaml`` by name (nested ones as Hydra names them): the registry
+    of the planners, the pursuit strategies, the arenas."""
+    return sorted(str(p.relative_to(CONF_DIR / group).with_suffix("")) for p in (CONF_DIR / group).rglob("*.yaml"))
+
+
 def group_option(group: str, name: str) -> dict:
     """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none), of a
     config file of one's own (a path ending in .yaml), or ``{"_target_": name}`` for a class path (``my.Planner``)."""
@@ -280,7 +286,7 @@ def group_option(group: str, name: str) -> dict:
     if name.endswith((".yaml", ".yml")):
         checks.require(Path(name).is_file(), group, name, "names no file")
         return OmegaConf.to_container(OmegaConf.load(name), resolve=True)
-    options = sorted(p.stem for p in (CONF_DIR / group).glob("*.yaml"))
+    options = [o for o in group_options(group) if "/" not in o]
     if "." in name and name not in options:
         return {"_target_": name}
     checks.require(name in options, group, name, f"must be one of {', '.join(options)} (the files of conf/{group}/)")

@@ -26,7 +26,7 @@ from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
-from cep.runs.config import TrainRun, build_planner, group_option
+from cep.runs.config import TrainRun, build_planner, group_option, group_options
 from cep.runs.records import code_version, read_rows, write_json, write_rows
 
 #: the rows: planners by their conf/planner/ option and overrides; the oracle's budget is headings x horizon
@@ -39,7 +39,8 @@ ROWS = {
     "oracle_320": ("oracle", {"headings": 16, "horizon": 20}),
 }
 PLANNERS = ("pfm", "search")  # deployable: the best of them per cell is what the oracle is compared with
-STRATEGIES = ("intercept", "paper", "guard", "converge")
+#: every strategy of conf/pursuit/ but the learned one (it needs a model of its own: scripts/studies/pursuit.py)
+STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
 FIELDS = ("row", "strategy", "cell", "seed", "escaped", "captured", "timed_out", "steps", "code")
 
 

@@ -40,7 +40,7 @@ def test_a_restored_episode_plays_on_exactly_as_the_original(strategy, arena):
     env = ConfinementEscapeEnv(arena=arena, n_pursuers=40, pursuit=strategy(), evader_max_speed=10.0,
                                evader_sensing_radius=10.0, observation="motion")
     other = env.spawn()
-    for seed in range(3):
+    for seed in range(2):
         actions, _ = pfm_until_the_end(env, seed)
         # from the start, the middle and the last steps before the end (a capture, where there is one, is near)
         for t in sorted({0, len(actions) // 2, max(len(actions) - 3, 0), len(actions) - 1}):

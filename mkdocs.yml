@@ -2,6 +2,10 @@ site_name: cep — the confinement escape problem and SR2L
 site_description: A simulator, learners and a paper reproduction for "Scaffolding Reflection in Reinforcement Learning Framework for Confinement Escape Problem"
 repo_url: https://github.com/cep-project/cep
 docs_dir: docs
+hooks:
+  - docs/hooks/results_files.py
+exclude_docs: |
+  hooks/
 theme:
   name: material
   features:

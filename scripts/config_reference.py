@@ -18,6 +18,7 @@ import tokenize
 import typing
 from pathlib import Path
 
+from cep.agents.sac_settings import SACConfig
 from cep.agents.sr2l import Scaffold
 from cep.runs import config
 
@@ -25,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "configuration.md"
 #: the sections of each command's config, in the order the page shows them
 SECTIONS = [("", config.Config), ("arena.", config.ArenaConfig), ("env.", config.EnvConfig),
-            ("agent.", config.AgentConfig), ("agent.sac.", config.SACConfig), ("agent.scaffold.", Scaffold),
+            ("agent.", config.AgentConfig), ("agent.sac.", SACConfig), ("agent.scaffold.", Scaffold),
             ("train.", config.TrainConfig), ("eval.", config.EvalConfig), ("deploy.", config.DeployConfig),
             ("learn.", config.PursuerLearning)]
 COMMANDS = {"python -m cep.train": config.TrainRun, "python -m cep.evaluate": config.EvaluateRun,

@@ -29,11 +29,11 @@ from typing import Any, List, Mapping, Optional, Sequence
 
 import cep.conf
 from cep.agents.policies import SR2L_MODES
-from cep.agents.sr2l import SAC_DEFAULTS, Scaffold
-from cep.runs.limits import (SEED_MAX, MEMORY_FRACTION, MAX_NET_WIDTH, MAX_NET_DEPTH, MAX_GRADIENT_STEPS,
-                              MAX_TRAIN_FREQ, MAX_ENT_COEF, MAX_ENVS, MAX_EVAL_BATCH, MAX_EPISODES, MAX_T_MAX,
+from cep.agents.sac_settings import SACConfig, check_net_arch
+from cep.agents.sr2l import Scaffold
+from cep.runs.limits import (SEED_MAX, MEMORY_FRACTION, MAX_ENVS, MAX_EVAL_BATCH, MAX_EPISODES, MAX_T_MAX,
                               MAX_STATE_SCALE, MIN_K_S, MAX_REWARD_TERM, MAX_TORCH_THREADS, MAX_EVADER_STEP,
-                              machine_memory, check_device, transition_bytes, net_bytes, batch_bytes)
+                              machine_memory, check_device)
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks, plugins
@@ -187,91 +187,6 @@ class EnvConfig:
         return values_per_ray * self.n_rays + (0 if self.observation == "state" else 1)  # + t_f
 
 
-@dataclass
-class SACConfig:
-    """stable-baselines3 SAC hyperparameters (shared by IAC and SR2L), checked here so SB3's assertions never fire.
-
-    Memory: the replay buffer (buffer_size * (2 * obs_size + 5) * 4 bytes; obs_size: env.n_rays, 2 * env.n_rays + 1
-    with env.observation=channels, 3 * env.n_rays + 1 with motion), a batch and the networks must fit in
-    half the machine's memory together; checked before anything is allocated.
-    """
-
-    learning_rate: float = 3e-4  # in (0, 1]
-    # transitions, (2 * obs size + 5) * 4 bytes each: ~118 MB with 72 rays' channels
-    buffer_size: int = SAC_DEFAULTS["buffer_size"]
-    batch_size: int = 256  # in [1, buffer_size]
-    # discount: the paper's convergence section's gamma = 0.001 (the reward is a per-step regret), in [0, 1]
-    gamma: float = SAC_DEFAULTS["gamma"]
-    tau: float = 0.005  # in (0, 1]
-    # env steps of warm-up (uniform random actions; SR2L's scaffold still acts), >= 0
-    learning_starts: int = SAC_DEFAULTS["learning_starts"]
-    train_freq: int = 1  # env steps between updates, in [1, 1e5]
-    gradient_steps: int = 1  # per update, in [1, 1000] (SB3's -1, "as many as steps collected", is not offered)
-    ent_coef: str = "auto"  # "auto", "auto_<x>" (learned, starting at x) or a number, x in (0, 1e6]
-    # hidden widths in [1, 4096], at most 8 layers; [256, 256] (the paper gives none): the distilled actor needs them
-    # (docs/deviations.md)
-    net_arch: List[int] = field(default_factory=lambda: [256, 256])
-    n_steps: int = 1  # n-step returns of the critic's target (SB3's NStepReplayBuffer), in [1, t_max]; 1: one-step
-
-    def check(self, obs_size: int = 72, buffers: float = 1) -> None:
-        """``obs_size``: the observation's length (:attr:`EnvConfig.observation_size`); ``buffers``: replay buffers
-        of ``buffer_size`` each (one more with SR2L's counterfactual side buffer, half one more with its memory of
-        take-overs to imitate: an observation and an action each)."""
-        budget = int(MEMORY_FRACTION * machine_memory())
-        checks.positive("learning_rate", self.learning_rate, high=1.0)
-        buffer_max = max(1, int(budget // (buffers * transition_bytes(obs_size))))
-        checks.integer("buffer_size", self.buffer_size, low=1)
-        checks.require(self.buffer_size <= buffer_max, "buffer_size", self.buffer_size,
-                       f"must be an integer in [1, {buffer_max}]: the replay buffer takes "
-                       f"{buffers:g} * buffer_size * (2 * the observation size + 5) * 4 bytes, which must fit in half "
-                       f"this machine's memory ({budget / 2**30:.1f} GiB)")
-        checks.integer("batch_size", self.batch_size, low=1)
-        checks.require(self.batch_size <= self.buffer_size, "batch_size", self.batch_size,
-                       f"must be an integer in [1, agent.sac.buffer_size = {self.buffer_size}]")
-        checks.number("gamma", self.gamma, low=0.0, high=1.0)
-        checks.number("tau", self.tau, low=0.0, high=1.0, low_open=True)
-        checks.integer("learning_starts", self.learning_starts, low=0)
-        checks.integer("n_steps", self.n_steps, low=1, high=MAX_T_MAX)
-        checks.integer("train_freq", self.train_freq, low=1, high=MAX_TRAIN_FREQ)
-        checks.integer("gradient_steps", self.gradient_steps, low=1, high=MAX_GRADIENT_STEPS)
-        self._check_ent_coef()
-        arch = self.net_arch
-        ok = isinstance(arch, Sequence) and len(arch) <= MAX_NET_DEPTH and all(
-            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch)
-        checks.require(ok, "net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} "
-                       "layers")
-        buffer = int(buffers * self.buffer_size * transition_bytes(obs_size))
-        used = buffer + batch_bytes(obs_size, self.batch_size, arch)
-        half = f"half this machine's memory ({budget / 2**30:.1f} GiB)"
-        checks.require(used <= budget, "batch_size", self.batch_size,
-                       f"a gradient step's batch and activations (~{(used - buffer) / 2**30:.1f} GiB) and the "
-                       f"replay buffer must fit in {half}")
-        checks.require(used + net_bytes(obs_size, arch) <= budget, "net_arch", arch,
-                       f"the networks (~{net_bytes(obs_size, arch) / 2**30:.1f} GiB with gradients and Adam's "
-                       "moments), "
-                       f"the batch and the replay buffer must fit in {half}")
-
-    def _check_ent_coef(self) -> None:
-        allowed = f"must be 'auto', 'auto_<x>' or a number x, with x in (0, {MAX_ENT_COEF:g}]"
-        value = self.ent_coef
-        checks.require(isinstance(value, str), "ent_coef", value, allowed)
-        if value == "auto":
-            return
-        number = value[len("auto_"):] if value.startswith("auto_") else value
-        try:
-            x = float(number)
-        except ValueError:
-            raise ParameterError("ent_coef", value, allowed) from None
-        checks.require(math.isfinite(x) and 0 < x <= MAX_ENT_COEF, "ent_coef", value, allowed)
-
-    def sb3_kwargs(self) -> dict:
-        """Keyword arguments of SB3's SAC."""
-        sac = asdict(self)
-        net_arch, ent_coef = sac.pop("net_arch"), sac.pop("ent_coef")
-        return {**sac, "policy_kwargs": {"net_arch": list(net_arch)},
-                "ent_coef": ent_coef if ent_coef.startswith("auto") else float(ent_coef)}
-
-
 def group_options(group: str) -> list[str]:
     """The options of a config group, ``conf/<group>/*.yaml`` by name (nested ones as Hydra names them): the registry
     of the planners, the pursuit strategies, the arenas."""
@@ -318,7 +233,8 @@ class AgentConfig:
         with config_keys("agent.sac."):
             sr2l = self.name == "sr2l"
             self.sac.check(obs_size, buffers=1 + (sr2l and self.scaffold.counterfactuals > 0)
-                           + 0.5 * (sr2l and self.scaffold.imitate > 0))
+                           + 0.5 * (sr2l and self.scaffold.imitate > 0),
+                           memory_budget=int(MEMORY_FRACTION * machine_memory()), max_n_steps=MAX_T_MAX)
         if self.name != "sr2l":  # a scaffold setting with another agent would be silently ignored
             default = Scaffold()
             with config_keys():
@@ -713,10 +629,7 @@ class PursuerLearning:
         checks.integer("learn.batch_size", self.batch_size, low=1)
         checks.integer("learn.n_epochs", self.n_epochs, low=1, high=100)
         checks.number("learn.gamma", self.gamma, low=0.0, high=1.0)
-        arch = self.net_arch
-        checks.require(isinstance(arch, Sequence) and len(arch) <= MAX_NET_DEPTH and all(
-            isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= MAX_NET_WIDTH for n in arch),
-            "learn.net_arch", arch, f"hidden layer widths in [1, {MAX_NET_WIDTH}], at most {MAX_NET_DEPTH} layers")
+        check_net_arch("learn.net_arch", self.net_arch)
         checks.integer("learn.n_envs", self.n_envs, low=1, high=MAX_ENVS)
         checks.integer("learn.pursuer_rays", self.pursuer_rays, low=1, high=MAX_RAYS)
         for name in ("closing_weight", "capture_reward", "escape_penalty"):

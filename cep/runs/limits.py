@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 import re
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from cep.sim import checks
 from cep.sim.checks import ParameterError
@@ -15,14 +15,6 @@ from cep.sim.checks import ParameterError
 SEED_MAX = 2**32 - 1
 #: the replay buffer, a sampled batch and the networks together must fit in this fraction of the machine's memory
 MEMORY_FRACTION = 0.5
-#: a hidden layer's width and the number of hidden layers: 8 layers of 4096 (SAC's five nets) hold ~2.7 GB
-MAX_NET_WIDTH, MAX_NET_DEPTH = 4096, 8
-#: gradient steps per update: 1000 at 64x64 nets take ~1 s of every env step
-MAX_GRADIENT_STEPS = 1000
-#: env steps between updates: 10^5 steps are ~300 default episodes without learning
-MAX_TRAIN_FREQ = 100_000
-#: SAC's losses are float32: an entropy coefficient above 1e6 drowns the reward (~1 a step) and can overflow
-MAX_ENT_COEF = 1e6
 #: envs stepped in one process (DummyVecEnv): beyond the cores, more envs are only slower
 MAX_ENVS = 64
 #: episodes run in lockstep by an evaluation (that many envs built at once)
@@ -77,23 +69,3 @@ def check_device(name: str, device: Any) -> str:
                        "MPS is not available on this machine: use device=cpu")
         return device
     raise ParameterError(name, device, allowed)
-
-
-def transition_bytes(obs_size: int) -> int:
-    """Bytes of one replay-buffer transition: obs and next obs (float32 each), action (2), reward, done, timeout."""
-    return (2 * obs_size + 5) * 4
-
-
-def net_bytes(obs_size: int, net_arch: Sequence[int]) -> int:
-    """Bytes of SAC's networks: actor, two critics and their two targets, with gradients and Adam's two moments."""
-    def params(inputs: int, outputs: int) -> int:
-        sizes = [inputs, *net_arch, outputs]
-        return sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:]))
-
-    actor, critic = params(obs_size, 4), params(obs_size + 2, 1)  # the actor: mean and log-std of 2 actions
-    return 4 * (4 * actor + 2 * critic * 5)  # trained nets x4 (weights, grads, 2 moments); targets x1
-
-
-def batch_bytes(obs_size: int, batch_size: int, net_arch: Sequence[int]) -> int:
-    """Bytes of one gradient step's batch: the sampled transitions and ~12 layers' activations kept for backward."""
-    return batch_size * (transition_bytes(obs_size) + 12 * 4 * sum(net_arch))

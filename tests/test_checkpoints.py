@@ -116,3 +116,32 @@ def test_a_truncated_table_reads_without_a_type_error(tmp_path):
     path = tmp_path / "episodes.csv"
     path.write_text("episode,steps,reward\n1,10,-1.5\n2,")
     assert read_rows(path) == [{"episode": 1, "steps": 10, "reward": -1.5}, {"episode": 2}]
+
+
+def test_init_from_starts_a_run_from_a_trained_models_networks_not_its_buffer(run, smoke):
+    import torch
+
+    from cep.agents.policies import load_policy
+    from cep.runs.train import build_model, make_vec_env
+
+    cfg = smoke("agent=iac", f"train.init_from={run}")
+    model = build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
+    saved = load_policy(run).model  # the SR2L run's final model: its actor and critics start the IAC run
+    for name in ("actor", "critic", "critic_target"):
+        ours, theirs = getattr(model, name).state_dict(), getattr(saved, name).state_dict()
+        assert all(torch.equal(ours[k], theirs[k]) for k in theirs)
+    assert torch.equal(model.log_ent_coef, saved.log_ent_coef) and model.replay_buffer.size() == 0
+    fresh = build_model(smoke("agent=iac"), make_vec_env(cfg, cfg.env_kwargs()))
+    assert not torch.equal(fresh.actor.mu.weight, model.actor.mu.weight)
+
+
+def test_init_from_refuses_a_missing_model_and_other_nets(run, smoke, tmp_path):
+    from cep.runs.train import build_model, make_vec_env
+
+    cfg = smoke("agent=iac", f"train.init_from={tmp_path}")
+    with pytest.raises(ConfigError, match=r"train\.init_from=.*neither a run folder holding model\.zip"):
+        build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))
+    cfg = smoke("agent=iac", f"train.init_from={run}", "agent.sac.net_arch=[4]")
+    nets = r"train\.init_from=.*has nets \[16, 16\], this run agent\.sac\.net_arch=\[4\]"
+    with pytest.raises(ConfigError, match=nets):
+        build_model(cfg, make_vec_env(cfg, cfg.env_kwargs()))

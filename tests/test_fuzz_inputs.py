@@ -103,7 +103,7 @@ GOOD = {
     "agent.scaffold.store_action": st.sampled_from(["actor", "executed", "both"]),
     "agent.scaffold.comparator": st.sampled_from(["estimator", "critic"]),
     "agent.scaffold.fade_steps": st.just("null") | _int(1, 10000),
-    "agent.scaffold.fade": st.sampled_from(["hard", "linear"]),
+    "agent.scaffold.fade": st.sampled_from(["hard", "linear", "jump_start"]),
     "planner.k_p": _float(0, 10) | st.sampled_from(["1e300", "1e-300"]),
     "planner.k_b": _float(0, 10),
     "train.episodes": _int(1, 1000),

@@ -57,3 +57,13 @@ def test_planner_uses_only_sensed_pursuers(make_env, still_pursuer):
     env.reset(seed=0, options={"evader": [0.0, 0.0], "pursuers": [still_pursuer(10.0, 0.0)]})
     assert len(inner.sensed.pursuer_positions) == 1
     assert PotentialField().action(inner.sensed)[0] < 0  # pushed away, west
+
+
+def test_the_default_scaffold_of_conf_is_the_potential_fields_own_defaults():
+    from dataclasses import fields
+
+    from cep.runs.config import TrainRun, default_planner
+
+    own = {f.name: f.default for f in fields(PotentialField) if f.name != "name"}
+    assert default_planner() == {"_target_": "cep.agents.planner.PotentialField", **own} and own["k_b"] == 10.0
+    assert TrainRun().check().build_planner() == PotentialField()

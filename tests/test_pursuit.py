@@ -12,8 +12,8 @@ from cep.runs.config import TrainRun
 from cep.runs.episodes import episodes_digest, seed_bank
 from cep.sim.arena import Arena
 from cep.sim.checks import ParameterError
-from cep.sim.pursuit import (STRATEGIES, Commanded, Converge, Guard, Intercept, PaperPursuit, PursuitSituation,
-                             interception_points, pursuit_strategy)
+from cep.sim.pursuit import (STRATEGIES, Commanded, Converge, Guard, Intercept, Mixture, PaperPursuit,
+                             PursuitSituation, interception_points, pursuit_strategy)
 
 
 def situation(positions, velocities, evader=(0.0, 0.0), evader_velocity=(0.0, 0.0), patrol=None, radii=None,
@@ -183,3 +183,26 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
 
     assert sorted(pursuit.STRATEGIES) == group_options("pursuit")
     assert set(oracle.STRATEGIES) == set(STRATEGIES)
+
+
+def test_a_mixture_plays_one_member_per_episode_fixed_by_the_seed_and_commands_as_it():
+    mixture = Mixture(strategies=("paper", "intercept", {"_target_": "cep.sim.pursuit.Converge", "radius": 50.0}))
+    assert isinstance(mixture.members[2], Converge) and mixture.members[2].radius == 50.0 and mixture.memoryless
+    rng = np.random.default_rng(0)
+    positions, velocities = [[0.0, 3.0], [4.0, 0.0], [30.0, 30.0]], [[1.0, 0.0], [0.0, 1.0], [1.0, 1.0]]
+    counts = np.zeros(3)
+    for _ in range(600):
+        state = situation(positions, velocities, evader=(0.0, 0.0), evader_velocity=(2.0, 1.0),
+                          patrol=rng.uniform(5.0, 10.0, 3))
+        k = mixture.playing(state)
+        counts[k] += 1
+        later = state._replace(t=state.t + 50, evader_position=np.array([1.0, 1.0]))  # the speeds stay: the same
+        assert mixture.playing(later) == k
+        for got, expected in zip(mixture.commands(state), mixture.members[k].commands(state)):
+            np.testing.assert_array_equal(got, expected)
+    assert counts.min() > 150  # uniform over 3 members: 200 each expected
+    with pytest.raises(ParameterError, match=r"pursuit.strategies=\[\]: must name at least one strategy"):
+        Mixture(strategies=())
+    members = "paper, intercept, guard, converge"
+    with pytest.raises(ParameterError, match=rf"pursuit.strategies='noone': must be one of {members}$"):
+        Mixture(strategies=("paper", "noone"))

@@ -5,10 +5,10 @@ import pytest
 
 from cep.agents.planner import Oracle, PotentialField
 from cep.sim.env import ConfinementEscapeEnv
-from cep.sim.pursuit import Commanded, Converge, Guard, Intercept, PaperPursuit
+from cep.sim.pursuit import Commanded, Converge, Guard, Intercept, Mixture, PaperPursuit
 from cep.sim.snapshot import Snapshot
 
-STRATEGIES = [PaperPursuit, Intercept, Guard, Converge]
+STRATEGIES = [PaperPursuit, Intercept, Guard, Converge, Mixture]
 
 
 def play(env, actions, externals=None):

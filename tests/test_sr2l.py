@@ -232,3 +232,18 @@ def test_where_the_actor_acts_reward_env_stores_the_envs_reward_not_the_estimate
 def test_reward_env_needs_the_executed_action():
     with pytest.raises(ParameterError, match="reward='env'.*needs store_action=executed"):
         Scaffold(lookahead=1, reward="env").check()
+
+
+def test_jump_start_the_scaffold_acts_for_a_shrinking_first_part_of_each_episode(fixed_actor):
+    # t_max = 4, fade_steps = 4: at env step n (also the episode's step t) the scaffold's horizon is 4 * (1 - n / 4)
+    # steps, so the planner (east, to the near wall) acts at n = 0, 1 and the actor (west) at n = 2, 3
+    venv = DummyVecEnv([lambda: Monitor(gym.make(cep.ENV_ID, n_pursuers=0, t_max=4))])
+    venv.set_options({"evader": [50.0, 0.0]})
+    venv.seed(0)
+    scaffold = Scaffold(lookahead=1, fade_steps=4, fade="jump_start", store_action="executed")
+    model = fixed_actor([-1.0, 0.0])("MlpPolicy", venv, scaffold=scaffold, learning_starts=0, batch_size=1,
+                                     buffer_size=10, gradient_steps=0, policy_kwargs={"net_arch": [8]}, seed=0)
+    model.learn(total_timesteps=4)
+    np.testing.assert_allclose(model.replay_buffer.actions[:4, 0], [[1, 0], [1, 0], [-1, 0], [-1, 0]], atol=1e-6)
+    assert model._imitation_count == 2  # only the take-overs within the horizon are copied
+    assert not model.scaffold_active() and not model.scaffold_after_training()

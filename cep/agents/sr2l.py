@@ -33,7 +33,7 @@ from cep.sim.reward import predict_step
 STORE_ACTIONS = ("actor", "executed", "both")
 PLANNER_REWARDS = ("penalised", "actual")
 COMPARATORS = ("estimator", "critic")
-FADES = ("hard", "linear")
+FADES = ("hard", "linear", "jump_start")
 REWARDS = ("estimate", "env")
 IMITATION_TARGETS = ("takeovers", "every_step")
 MAX_COUNTERFACTUALS = 32  # extra actions per visited state (each ~16 us a step here: an estimate and a side transition)
@@ -62,7 +62,10 @@ class Scaffold:
     planner_reward: str = "penalised"
     comparator: str = "estimator"  # estimator: one-step reward estimates | critic: min twin Q(s, a)
     fade_steps: Optional[int] = None  # null: scaffold for the whole run; N: gone after N env steps
-    fade: str = "hard"  # hard: on until fade_steps | linear: consulted with probability 1 - t / fade_steps
+    # hard: on until fade_steps | linear: consulted with probability 1 - t / fade_steps | jump_start (beyond the
+    # paper, jump-start RL): on for the first t_max * (1 - t / fade_steps) steps of each episode, the actor after
+    # them; the imitation copies only those steps' take-overs, so scaffold and imitation fade out together
+    fade: str = "hard"
     # estimate: Algorithm 1's rewards (r_r, or the penalised r_r on a take-over), the one-step estimator's |
     # env (beyond the paper, for a long horizon): true transitions, the executed action with the env's own reward,
     # terminal step included; needs store_action=executed
@@ -257,9 +260,16 @@ class SR2L(SAC):
         n = self.scaffold.fade_steps
         if n is None:
             return True
-        if self.scaffold.fade == "hard":
+        if self.scaffold.fade in ("hard", "jump_start"):
             return self.num_timesteps < n
         return bool(self._fade_rng.random() < 1.0 - self.num_timesteps / n)
+
+    def _beyond_jump_start(self) -> np.ndarray:
+        """(n_envs,) bool: which envs are past this stage's jump-start horizon, t_max * (1 - t / fade_steps) steps
+        into their episode (``fade=jump_start``)."""
+        envs = self._inner_envs()
+        share = 1.0 - self.num_timesteps / self.scaffold.fade_steps
+        return np.array([env.t >= env.t_max * share for env in envs])
 
     def scaffold_after_training(self) -> bool:
         """Does the scaffold still act once training has ended (no fade, or a fade not yet complete)?"""
@@ -295,6 +305,8 @@ class SR2L(SAC):
         if not self.scaffold_active():
             return action, buffer_action
         self._choice = self._labels = self.choose(action)
+        if self.scaffold.fade == "jump_start":
+            self._choice = self._labels = actor_acts(self._labels, action, self._beyond_jump_start())
         if self.scaffold.dagger:
             self._choice = actor_acts(self._labels, action, self._dagger_rng.random(n_envs) < self.scaffold.dagger)
         self._record(self._choice)

@@ -169,6 +169,33 @@ def load_model(cls, ckpt: Path, env, **load_kwargs):
     return model
 
 
+def start_from(model, source: str | Path) -> None:
+    """``model``'s networks (actor, critics and their targets), their optimisers and its entropy coefficient set to
+    those of the model saved at ``source`` (a run folder or its model.zip), its replay buffer left empty:
+    fine-tuning (``train.init_from``). A ConfigError names the key where there is no model or its observation or
+    nets differ."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+    from stable_baselines3.common.utils import get_device
+
+    from cep.agents.policies import model_path
+
+    try:
+        source = model_path(source)
+    except FileNotFoundError as err:
+        raise ConfigError("train.init_from", str(source), str(err).split(": ", 1)[-1]) from None
+    data, params, variables = load_from_zip_file(source, device=get_device(model.device))
+    saved = tuple(data["observation_space"].shape)
+    if saved != tuple(model.observation_space.shape):
+        raise ConfigError("train.init_from", str(source), f"observes {saved}, this run {model.observation_space.shape}")
+    theirs = data.get("policy_kwargs", {}).get("net_arch")
+    ours = model.policy_kwargs.get("net_arch")
+    if theirs != ours:
+        raise ConfigError("train.init_from", str(source), f"has nets {theirs}, this run agent.sac.net_arch={ours}")
+    model.set_parameters(params, exact_match=True, device=model.device)
+    for name, value in variables.items():  # the entropy coefficient is a variable, not a module's state
+        getattr(model, name).data.copy_(value.data)
+
+
 def random_state(model) -> dict:
     """The generators of a training run that live outside the model's own attributes: torch's global one (SB3 draws
     SAC's sampled actions and its losses' actions there) and the action space's (the warm-up's uniform actions)."""

@@ -44,8 +44,6 @@ from cep.sim.pursuit import pursuit_strategy
 from cep.sim.world import MAX_SUBSTEPS, TRAVEL_PER_SUBSTEP
 
 AGENTS = ("iac", "sr2l", "planner")
-#: the planner of conf/planner/pfm.yaml, the default scaffold: the potential field with k_b = 10
-DEFAULT_PLANNER = {"_target_": "cep.agents.planner.PotentialField", "k_p": 1.0, "k_b": 10.0}
 #: the pursuers of conf/pursuit/paper.yaml, the default (a config that leaves pursuit null plays the same)
 PAPER_PURSUIT = {"_target_": "cep.sim.pursuit.PaperPursuit"}
 TRAIN_CELLS = ("default", "table1", "table1_v1")
@@ -193,6 +191,11 @@ def group_options(group: str) -> list[str]:
     return sorted(str(p.relative_to(CONF_DIR / group).with_suffix("")) for p in (CONF_DIR / group).rglob("*.yaml"))
 
 
+def default_planner() -> dict:
+    """The default scaffold, conf/planner/pfm.yaml (its gains are PotentialField's own defaults, tests/test_planner)."""
+    return group_option("planner", "pfm")
+
+
 def group_option(group: str, name: str) -> dict:
     """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none), of a
     config file of one's own (a path ending in .yaml), or ``{"_target_": name}`` for a class path (``my.Planner``)."""
@@ -279,6 +282,10 @@ class TrainConfig:
     # the fit's loss (cep.runs.distil.action_loss): mse | direction (the unit directions' and the speeds' errors)
     distil_loss: str = "mse"
     distil_seed: int = named_bank("distillation")  # the distillation's seed bank (cep.runs.banks)
+    # fine-tuning (beyond the paper): a trained run folder (or its model.zip) whose networks, their optimisers and
+    # entropy coefficient start a fresh run (its replay buffer does not; read when the run starts, not on resume or
+    # evaluation); its observation and nets must be this run's. null: fresh networks
+    init_from: Optional[str] = None
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
@@ -298,6 +305,8 @@ class TrainConfig:
         checks.integer("train.distil_epochs", self.distil_epochs, low=1, high=MAX_DISTIL_EPOCHS)
         checks.number("train.distil_lr", self.distil_lr, low=0.0, high=1.0, low_open=True)
         checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
+        checks.require(self.init_from is None or isinstance(self.init_from, str), "train.init_from", self.init_from,
+                       "must be a run folder or a model .zip file")
         checks.integer("train.distil_seed", self.distil_seed, low=0,
                        high=SEED_MAX - self.distil_rounds * self.distil_episodes + 1)
         if self.capture_penalty != "horizon":
@@ -407,8 +416,8 @@ class Config:
         if OmegaConf.is_config(self.planner):
             self.planner = OmegaConf.to_container(self.planner, resolve=True)
         if self.planner is None:
-            self.planner = dict(DEFAULT_PLANNER)
-        checks.require(self.agent.name != "iac" or self.planner == DEFAULT_PLANNER, "planner", self.planner,
+            self.planner = default_planner()
+        checks.require(self.agent.name != "iac" or self.planner == default_planner(), "planner", self.planner,
                        "IAC has no planner: the planner scaffolds SR2L (agent=sr2l) or plays alone (agent=planner)")
         planner = build_planner(self.planner)
         checks.require(self.agent.name == "planner" or getattr(planner, "plan", None) is None, "planner",
@@ -417,7 +426,7 @@ class Config:
 
     def build_planner(self):
         """The run's planner (:func:`build_planner`)."""
-        return build_planner(DEFAULT_PLANNER if self.planner is None else self.planner)
+        return build_planner(default_planner() if self.planner is None else self.planner)
 
     def _sections(self) -> list:
         return []

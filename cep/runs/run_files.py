@@ -13,7 +13,7 @@ import functools
 from pathlib import Path
 
 from cep.agents.policies import file_version
-from cep.runs.config import DEFAULT_PLANNER, Config, ConfigError, TrainRun, to_config
+from cep.runs.config import Config, ConfigError, TrainRun, default_planner, to_config
 
 #: the layout of the config.yaml this cep writes
 CONFIG_VERSION = 1
@@ -54,7 +54,7 @@ def _from_version_0(raw) -> None:
     if not OmegaConf.is_dict(agent):
         return
     if "planner" in agent and "planner" not in raw:
-        raw["planner"] = {"_target_": DEFAULT_PLANNER["_target_"], **agent["planner"]}
+        raw["planner"] = {"_target_": default_planner()["_target_"], **agent["planner"]}
     if "planner" in agent:
         del agent["planner"]
     if agent.get("name") == "pfm":

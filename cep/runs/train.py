@@ -40,8 +40,8 @@ from cep.agents.buffers import seeded_buffer
 from cep.agents.policies import PlannerPolicy, trained_policy
 from cep.runs.banks import bank_name
 from cep.runs.callbacks import EpisodeLogger
-from cep.runs.checkpoints import has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint, \
-    write_episodes
+from cep.runs.checkpoints import (has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint,
+                                  start_from, write_episodes)
 from cep.runs.command_line import hydra_entry, precheck, quote_override
 from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get
 from cep.runs.curve import training_curve
@@ -144,6 +144,8 @@ def build_model(cfg: TrainRun, venv, run_dir: Path | None = None):
     with warnings.catch_warnings():  # SB3 warns that n_steps is ignored with a custom buffer: it is passed to it
         warnings.filterwarnings("ignore", message=".*n_steps.*is ignored")
         model = model_class(cfg)(**kwargs)
+    if cfg.train.init_from is not None:
+        start_from(model, cfg.train.init_from)
     if run_dir is not None:
         _attach_logger(model, run_dir)
     return model

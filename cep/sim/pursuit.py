@@ -8,12 +8,13 @@ every command to the pursuer's speed limit Vp_max and leaves the walls to the ph
 deflected). ``start(arena, n)`` is called at each reset (a place for what a strategy derives from the arena).
 
 Shipped: :class:`PaperPursuit` (the paper's rule, the default), :class:`Intercept`, :class:`Guard` and
-:class:`Converge` (cooperative). :class:`Commanded` lets given pursuers take external commands (the PettingZoo env's
-learners) while the others follow a strategy.
+:class:`Converge` (cooperative); :class:`Mixture` plays one of several per episode. :class:`Commanded` lets given
+pursuers take external commands (the PettingZoo env's learners) while the others follow a strategy.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Mapping, NamedTuple, Protocol, runtime_checkable
@@ -268,8 +269,46 @@ class Commanded:
         return commanded, chasing
 
 
+@dataclass
+class Mixture:
+    """One of ``strategies`` (names of :data:`STRATEGIES`, ``_target_`` mappings or strategy objects) plays each
+    episode, drawn uniformly. The draw is a hash of the pursuers' patrol speeds, which the episode's seed fixes and
+    no step changes: the same seed meets the same strategy whatever the evader does (paired evaluations), and the
+    commands still depend on the situation alone (a snapshot replays them, :mod:`cep.sim.snapshot`)."""
+
+    strategies: tuple = ("paper", "intercept", "guard", "converge")
+    name: str = "mixture"
+    members: list = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self):
+        checks.require(len(self.strategies) >= 1, "pursuit.strategies", list(self.strategies),
+                       "must name at least one strategy")
+        for spec in self.strategies:
+            if isinstance(spec, str):
+                checks.choice("pursuit.strategies", spec, tuple(name for name in STRATEGIES if name != self.name))
+        self.members = [pursuit_strategy(spec) for spec in self.strategies]
+
+    @property
+    def memoryless(self) -> bool:
+        return all(getattr(member, "memoryless", False) for member in self.members)
+
+    def start(self, arena, n_pursuers: int) -> None:
+        for member in self.members:
+            member.start(arena, n_pursuers)
+
+    def playing(self, situation: PursuitSituation) -> int:
+        """The index of the member that plays this episode."""
+        digest = hashlib.blake2b(np.ascontiguousarray(situation.patrol_speeds, dtype=np.float64).tobytes(),
+                                 digest_size=8).digest()
+        return int.from_bytes(digest, "little") % len(self.members)
+
+    def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
+        return self.members[self.playing(situation)].commands(situation)
+
+
 #: the strategies by name, for ``gymnasium.make(..., pursuit="intercept")``
-STRATEGIES = {"paper": PaperPursuit, "intercept": Intercept, "guard": Guard, "converge": Converge}
+STRATEGIES = {"paper": PaperPursuit, "intercept": Intercept, "guard": Guard, "converge": Converge,
+              "mixture": Mixture}
 
 
 def pursuit_strategy(spec: Any) -> Any:

@@ -23,10 +23,11 @@ from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluat
                          study_arguments, verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
+from cep.runs.config import group_options
 from cep.runs.records import portable
 from cep.runs.scheduler import Step
 
-STRATEGIES = ["paper", "intercept", "guard", "converge", "learned"]
+STRATEGIES = group_options("pursuit")  # the config group is the registry
 REPRODUCTION = {"sr2l": "sr2l", "sr2l_actor": "sr2l_actor", "iac": "iac"}  # evader -> its Table 1 sweep folder
 
 

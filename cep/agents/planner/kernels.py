@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from cep.agents.planner.base import PlannerKind
-from cep.agents.planner.potential_field import direction
+from cep.agents.planner.force import direction
 from cep.sim.geometry import Boundary, nearest_point
 from cep.sim.reward import predicted_transition, step_reward
 from cep.sim.types import RewardParams, Sensed

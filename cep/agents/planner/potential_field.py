@@ -9,16 +9,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
-import math
-
 import numpy as np
-from numba import njit
 
 from cep.agents.planner.base import PlannerKernel, PlannerKind
+from cep.agents.planner.force import direction, net_force
 from cep.sim import checks
 from cep.sim.types import Sensed
-
-_EPS = 1e-9
 
 
 @dataclass(frozen=True)
@@ -46,7 +42,7 @@ class PotentialField:
 
     def force(self, sensed: Sensed) -> np.ndarray:
         """Eq. (F_net) at the evader's position."""
-        fx, fy = _net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
+        fx, fy = net_force(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
                             self.k_p, self.k_b)
         return np.array((fx, fy))
 
@@ -59,31 +55,3 @@ class PotentialField:
         ax, ay = direction(sensed.evader_position, sensed.pursuer_positions, sensed.nearest_boundary_point,
                            self.k_p, self.k_b)
         return np.array((ax, ay), dtype=np.float32)
-
-
-@njit(cache=True)
-def direction(evader, pursuers, boundary_point, k_p, k_b):
-    """F's unit direction (0, 0 where F vanishes): the action of :meth:`PotentialField.action`, compiled for
-    callers that plan ahead (:mod:`cep.agents.lookahead`)."""
-    scale = max(k_p, k_b)
-    if scale == 0.0:
-        scale = 1.0
-    fx, fy = _net_force(evader, pursuers, boundary_point, k_p / scale, k_b / scale)
-    norm = math.hypot(fx, fy)
-    if norm < _EPS:
-        return 0.0, 0.0
-    return fx / norm, fy / norm
-
-
-@njit(cache=True)
-def _net_force(evader, pursuers, boundary_point, k_p, k_b):
-    """Eq. (F_net): F = sum_i (k_p / d_i^2) d_hat_i + (k_b / d_b^2) d_hat_b."""
-    bx, by = boundary_point[0] - evader[0], boundary_point[1] - evader[1]
-    d_b = max(math.hypot(bx, by), _EPS)
-    fx, fy = k_b / d_b**3 * bx, k_b / d_b**3 * by  # (k_b / d_b^2) * (to_boundary / d_b)
-    for i in range(pursuers.shape[0]):
-        ax, ay = evader[0] - pursuers[i, 0], evader[1] - pursuers[i, 1]
-        d = max(math.hypot(ax, ay), _EPS)
-        fx += k_p / d**3 * ax  # (k_p / d^2) * (away / d)
-        fy += k_p / d**3 * ay
-    return fx, fy

@@ -1,0 +1,301 @@
+"""The strongest evader's benchmark: planners, the oracle's ceiling and the learned evaders against every pursuit
+strategy, on the same test-bank episodes of the default cell and the five cells V' = R' = 1; writes
+results/benchmark/.
+
+    python scripts/studies/benchmark.py                         # trains what is missing, then plays: many hours
+    python scripts/studies/benchmark.py --strategies intercept --cells 50     # the target's cell first
+    python scripts/studies/benchmark.py --report-only
+
+Rows: PFM and the heading search (deployable planners); the oracle at its budgets (read from results/oracle/, never
+played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and
+IAC trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that
+learn beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the
+same seed), ``jump_start`` and ``mixture``. A learned row plays its actor alone unless it says deployed. A run is
+found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the reproduction's
+folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell)
+is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the moment they are
+played, so a re-run plays only what that file lacks. Each learned row is paired with the best deployable planner of
+its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap between
+that planner and the oracle's largest budget it closes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
+from multiprocessing import get_context
+from pathlib import Path
+
+from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder, cep, run
+
+from cep.analysis.report import markdown_table
+from cep.analysis.significance import paired
+from cep.runs.banks import named_bank
+from cep.runs.config import TrainRun, build_planner, group_option, group_options
+from cep.runs.records import code_version, write_json
+from cep.runs.scheduler import Step, run_steps
+
+#: the rows: (what plays, its planner option or its run's name, the mode of a run's policy)
+PLANNERS = {"pfm": "pfm", "search": "search"}
+LEARNED = {
+    "sr2l": ("sr2l", "deployed"),
+    "sr2l_actor": ("sr2l", "actor"),
+    "iac_1000": ("iac_1000", "deployed"),
+    "actor_alone": ("actor_alone", "actor"),
+    "finetune": ("finetune", "actor"),
+    "jump_start": ("jump_start", "actor"),
+    "mixture": ("mixture", "actor"),
+}
+#: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
+METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
+           "mixture": "study/mixture"}
+ORACLE = ROOT / "results" / "oracle" / "oracle.json"
+#: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
+STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
+TARGET = ("intercept", cell_folder((1.0, 1.0, 50)))
+
+
+def key(row: str, seed: int | None, strategy: str, cell: tuple) -> str:
+    return f"{row}/{'-' if seed is None else seed}/{strategy}/{cell_folder(cell)}"
+
+
+def find_run(args, row: str, seed: int) -> Path:
+    """Where the run of ``row``'s training and ``seed`` is (the first of the study's, the committed, the reuse
+    folder's that holds a model), else where the study trains it."""
+    name = f"{LEARNED[row][0]}_seed{seed}"
+    for folder in (args.work / "runs", ROOT / "results" / "paper" / "models", args.reuse / "runs"):
+        if (folder / name / "model.zip").is_file():
+            return folder / name
+    return args.work / "runs" / name
+
+
+def trainings(args) -> list[Step]:
+    """The study's own runs still to train (or to resume), finetune after the actor_alone run it starts from."""
+    steps = []
+    for seed in args.seeds:
+        for name, experiment in METHODS.items():
+            if not any(LEARNED[row][0] == name for row in args.rows):
+                continue
+            folder = find_run(args, name if name in LEARNED else "actor_alone", seed)
+            if (folder / "model.zip").is_file() and (folder / "metrics.json").is_file() or \
+                    folder.parent != args.work / "runs":
+                continue
+            extra, after = [], ()
+            if name == "finetune":
+                base = find_run(args, "actor_alone", seed)
+                extra, after = [f"train.init_from={base}"], () if base.parent != args.work / "runs" else (
+                    f"train_actor_alone_{seed}",)
+            resume = (folder / "checkpoints").is_dir()
+            command = cep("cep.train", f"resume={folder}") if resume else cep(
+                "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
+                "train.progress_bar=false", f"hydra.run.dir={folder}")
+            steps.append(Step(f"train_{name}_{seed}", command, after))
+    return steps
+
+
+def env_kwargs(args, row: str, seed: int | None, strategy: str, cell: tuple) -> dict:
+    """The cell's env with ``strategy``'s pursuers: a run's own env (its observation) for a learned row."""
+    v, r, m = cell
+    base = TrainRun()
+    if row in LEARNED:
+        from cep.runs.run_files import load_run_config
+
+        base = load_run_config(find_run(args, row, seed))
+    cfg = replace(base, speed_ratio=v, sensing_ratio=r, pursuers=m, pursuit=group_option("pursuit", strategy))
+    return cfg.env_kwargs()
+
+
+def play(args, row: str, seed: int | None, strategy: str, cell: tuple, code: str) -> tuple[str, dict]:
+    """The outcomes of ``--episodes`` test-bank episodes of one (row, seed, strategy, cell), as bits."""
+    import torch
+
+    from cep.agents.policies import PlannerPolicy, load_policy
+    from cep.runs.episodes import run_episodes
+
+    torch.set_num_threads(1)
+    if row in PLANNERS:
+        policy = PlannerPolicy(build_planner(group_option("planner", PLANNERS[row])))
+    else:
+        policy = load_policy(find_run(args, row, seed), LEARNED[row][1])
+    start = time.perf_counter()
+    seeds = list(range(named_bank("test"), named_bank("test") + args.episodes))
+    episodes = run_episodes(env_kwargs(args, row, seed, strategy, cell), policy, seeds)
+    return key(row, seed, strategy, cell), {
+        "episodes": len(episodes), "escaped": bits([e.escaped for e in episodes]),
+        "captured": bits([e.captured for e in episodes]), "seconds": round(time.perf_counter() - start, 1),
+        "code": code}
+
+
+def bits(flags) -> str:
+    """Booleans as a hex string, episode k at bit k (little-endian), the outcomes' compact record."""
+    return sum(1 << k for k, flag in enumerate(flags) if flag).to_bytes((len(flags) + 7) // 8, "little").hex()
+
+
+def unbits(text: str, n: int) -> list[bool]:
+    value = int.from_bytes(bytes.fromhex(text), "little")
+    return [bool(value >> k & 1) for k in range(n)]
+
+
+def seeds_of(args, row: str) -> list[int | None]:
+    return [None] if row in PLANNERS else args.seeds
+
+
+def to_play(args, outcomes: dict) -> list[tuple]:
+    """(row, seed, strategy, cell) still to play: the planners first, then the learned rows whose run has a model."""
+    todo = []
+    for row in args.rows:
+        for seed in seeds_of(args, row):
+            if seed is not None and not (find_run(args, row, seed) / "model.zip").is_file():
+                continue
+            for strategy in args.strategies:
+                for cell in args.cells:
+                    if outcomes.get(key(row, seed, strategy, cell), {}).get("episodes") != args.episodes:
+                        todo.append((row, seed, strategy, cell))
+    return todo
+
+
+def oracle_ceiling() -> dict:
+    """The oracle's escape % at its largest budget measured, per (strategy, cell), with the budget and episodes."""
+    if not ORACLE.is_file():
+        return {}
+    found = {}
+    rows = json.loads(ORACLE.read_text())["cells"]
+    for entry in rows:
+        if not entry["row"].startswith("oracle_"):
+            continue
+        budget = int(entry["row"].split("_")[1])
+        here = found.get((entry["strategy"], entry["cell"]))
+        if here is None or budget > here["budget"]:
+            found[(entry["strategy"], entry["cell"])] = {"budget": budget, "escape_pct": entry["escape_pct"],
+                                                         "episodes": entry["episodes"]}
+    return found
+
+
+def report(args, outcomes: dict) -> dict:
+    """results/benchmark/benchmark.json and benchmark.md from every outcome played so far."""
+    ceiling, cells_out = oracle_ceiling(), []
+
+    def escapes(k: str) -> list[bool] | None:
+        found = outcomes.get(k)
+        return unbits(found["escaped"], found["episodes"]) if found else None
+
+    for strategy in STRATEGIES:
+        for cell in CELLS:
+            planners = {p: escapes(key(p, None, strategy, cell)) for p in PLANNERS}
+            planners = {p: e for p, e in planners.items() if e is not None}
+            if not planners:
+                continue
+            best = max(planners, key=lambda p: sum(planners[p]))
+            best_pct = 100 * sum(planners[best]) / len(planners[best])
+            top = ceiling.get((strategy, cell_folder(cell)))
+            for row in [*PLANNERS, *LEARNED]:
+                for seed in seeds_of(args, row):
+                    mine = escapes(key(row, seed, strategy, cell))
+                    if mine is None:
+                        continue
+                    pct = 100 * sum(mine) / len(mine)
+                    entry = {"strategy": strategy, "cell": cell_folder(cell), "row": row, "seed": seed,
+                             "episodes": len(mine), "escape_pct": round(pct, 2), "best_planner": best,
+                             "best_planner_pct": round(best_pct, 2)}
+                    if row not in PLANNERS or row != best:
+                        test = paired(mine, planners[best])
+                        entry.update(only_row=test.only_policy, only_planner=test.only_baseline, p=test.p,
+                                     verdict=test.verdict)
+                    if top is not None:
+                        entry["oracle_pct"], entry["oracle_budget"] = top["escape_pct"], top["budget"]
+                        gap = top["escape_pct"] - best_pct
+                        entry["gap_closed"] = round((pct - best_pct) / gap, 3) if gap > 0 else None
+                    cells_out.append(entry)
+    args.out.mkdir(parents=True, exist_ok=True)
+    summary = {"bank": "test", "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
+                                                                     "escape_pct": 85.0}, "cells": cells_out,
+               "runs": {row: {str(s): str(find_run(args, row, s).relative_to(ROOT)) if find_run(
+                   args, row, s).is_relative_to(ROOT) else find_run(args, row, s).name for s in args.seeds}
+                        for row in LEARNED}}
+    write_json(summary, args.out / "benchmark.json")
+    (args.out / "benchmark.md").write_text(markdown_report(args, cells_out, ceiling))
+    return summary
+
+
+def markdown_report(args, found: list[dict], ceiling: dict) -> str:
+    lines = ["# The strongest evader's benchmark", "",
+             f"Escape % on the first {args.episodes} test-bank episodes of each cell, per training seed; each row "
+             "against the best deployable planner (PFM or the heading search) of its column and cell on the same "
+             "episodes (McNemar's exact test, p < 0.05: above / tied / below); *gap closed*: (row - best planner) / "
+             "(oracle - best planner), the oracle at its largest budget measured (results/oracle/, "
+             "its own episode count).", ""]
+    target = [e for e in found if (e["strategy"], e["cell"]) == TARGET]
+    if target:
+        top = ceiling.get(TARGET)
+        lines += ["## Interceptors, 50 pursuers, V' = R' = 1 (the target: an actor alone >= 85% on each seed)", "",
+                  f"Oracle: {top['escape_pct']:g}% at budget {top['budget']} ({top['episodes']} episodes)."
+                  if top else "Oracle: not measured.", "",
+                  *markdown_table(["row", "seed", "escape %", "best planner", "vs best planner", "p", "gap closed"],
+                                  [[e["row"], "-" if e["seed"] is None else e["seed"], f"{e['escape_pct']:g}",
+                                    f"{e['best_planner']} {e['best_planner_pct']:g}", e.get("verdict", "-"),
+                                    "-" if "p" not in e else f"{e['p']:.3g}",
+                                    "-" if e.get("gap_closed") is None else f"{e['gap_closed']:g}"] for e in target]),
+                  ""]
+    table = []
+    for strategy in STRATEGIES:
+        for row in [*PLANNERS, *LEARNED]:
+            mine = [e for e in found if e["strategy"] == strategy and e["row"] == row]
+            if not mine:
+                continue
+            counts = {v: sum(e.get("verdict") == v for e in mine) for v in ("above", "tied", "below")}
+            seeds = sorted({e["seed"] for e in mine}, key=lambda s: -1 if s is None else s)
+            means = []
+            for seed in seeds:
+                pcts = [e["escape_pct"] for e in mine if e["seed"] == seed]
+                means.append(f"{sum(pcts) / len(pcts):.1f}")
+            table.append([strategy, row, len({e['cell'] for e in mine}), " / ".join(means),
+                          f"{counts['above']}-{counts['tied']}-{counts['below']}"])
+    lines += ["## Every column", "", "Mean escape % over the cells played, per seed; cells strictly above / tied / "
+              "strictly below the best planner, summed over seeds.", "",
+              *markdown_table(["pursuit", "row", "cells", "escape % per seed", "vs best planner"], table)]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rows", nargs="+", default=[*PLANNERS, *LEARNED], choices=[*PLANNERS, *LEARNED])
+    parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES))
+    parser.add_argument("--cells", type=int, nargs="+", default=None, metavar="PURSUERS",
+                        help="the V' = R' = 1 cells by pursuer count (0: the default cell); all six by default")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "benchmark")
+    parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmark")
+    parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--no-train", action="store_true", help="play only the runs that exist")
+    parser.add_argument("--report-only", action="store_true")
+    args = parser.parse_args(argv)
+    args.cells = CELLS if args.cells is None else [DEFAULT_CELL if m == 0 else (1.0, 1.0, m) for m in args.cells]
+    args.work, args.out, args.reuse = args.work.resolve(), args.out.resolve(), args.reuse.resolve()
+    path = args.out / "outcomes.json"
+    outcomes = json.loads(path.read_text()) if path.is_file() else {}
+    if not args.report_only:
+        if not args.no_train:
+            run_steps(trainings(args), args.jobs, run)
+        todo = to_play(args, outcomes)
+        print(f"{len(todo)} (row, seed, strategy, cell) to play", flush=True)
+        code = code_version(ROOT)
+        with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
+            futures = [pool.submit(play, args, *item, code) for item in todo]
+            for future in as_completed(futures):
+                name, record = future.result()
+                outcomes[name] = record
+                args.out.mkdir(parents=True, exist_ok=True)
+                write_json(dict(sorted(outcomes.items())), path)
+                print(f"{name}: {record['seconds']} s", flush=True)
+    report(args, outcomes)
+    print((args.out / "benchmark.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -48,7 +48,8 @@ def compose_raw():
     package ``cep.conf`` as the commands compose it."""
     from hydra import compose, initialize_config_module
 
-    from cep.runs.config import CONF_PACKAGE, register_configs
+    from cep.runs.groups import CONF_PACKAGE
+    from cep.runs.typed_config import register_configs
 
     register_configs()
 
@@ -61,7 +62,7 @@ def compose_raw():
 @pytest.fixture(scope="session")
 def compose(compose_raw):
     """``compose(*overrides, entry="train")``: the typed, checked run config (TrainRun or EvaluateRun)."""
-    from cep.runs.config import to_config
+    from cep.runs.typed_config import to_config
 
     return lambda *overrides, entry="train": to_config(compose_raw(*overrides, entry=entry))
 

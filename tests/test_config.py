@@ -10,7 +10,9 @@ from omegaconf import OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, ValidationError
 
 from cep.agents.sr2l import Scaffold
-from cep.runs.config import CONF_DIR, ConfigError, EvaluateRun, TrainRun, check_environment
+from cep.runs.config import ConfigError, EvaluateRun, TrainRun
+from cep.runs.start_up import check_environment
+from cep.runs.groups import CONF_DIR
 from cep.runs.run_files import CONFIG_VERSION, VERSION_KEY, load_run_config, save_run_config
 from cep.sim.env import ConfinementEscapeEnv
 

@@ -2,7 +2,7 @@
 
 Random override sets (good and bad values: ints, floats with nan / inf / huge / tiny / negative, strings,
 lists, null; unknown and deleted keys) go through Hydra's override parser and composition, the schema
-(:func:`cep.runs.config.to_config`) and the env's start-up check, in-process; an accepted set must then
+(:func:`cep.runs.typed_config.to_config`) and the env's start-up check, in-process; an accepted set must then
 step the env (zero action and the planner's), with finite observations inside the observation space
 and finite rewards, and run SR2L's scaffold decision. Any other exception, or a case over its time
 bound, fails the test.
@@ -31,7 +31,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from cep.runs.command_line import hydra_errors
-from cep.runs.config import CONF_PACKAGE, ConfigError, register_configs, schema_keys, start_up_env, to_config
+from cep.runs.config import ConfigError
+from cep.runs.start_up import start_up_env
+from cep.runs.groups import CONF_PACKAGE
+from cep.runs.typed_config import register_configs, schema_keys, to_config
 
 #: per case: hypothesis's deadline and a hard alarm (a hang never returns, so no deadline could see it)
 DEADLINE_S, ALARM_S = 10.0, 30

@@ -19,7 +19,8 @@ import pytest
 from shapely.geometry import Polygon
 
 from cep.runs import evaluate, train
-from cep.runs.config import ConfigError, check_environment
+from cep.runs.config import ConfigError
+from cep.runs.start_up import check_environment
 from cep.sim.checks import ParameterError
 from cep.sim.env import ConfinementEscapeEnv
 

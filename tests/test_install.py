@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from cep.runs.config import CONF_DIR
+from cep.runs.groups import CONF_DIR
 
 
 def test_the_commands_and_the_tests_compose_from_the_packaged_configs(compose_raw):
@@ -52,7 +52,7 @@ def test_a_wheel_installed_in_a_fresh_venv_runs_a_smoke_training_from_an_unrelat
 
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    where = subprocess.run([str(python), "-c", "import cep, cep.conf, cep.runs.config as c, sys; "
+    where = subprocess.run([str(python), "-c", "import cep, cep.conf, cep.runs.groups as c, sys; "
                             "print(cep.__file__); print(c.CONF_DIR); "
                             "print(any('editable' in type(f).__name__.lower() or 'editable' in str(f).lower() "
                             "for f in sys.meta_path))"],

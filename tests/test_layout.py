@@ -69,7 +69,8 @@ def test_only_the_config_modules_import_hydra_or_omegaconf_and_only_the_command_
                 offenders.append(str(path.relative_to(PACKAGE)))
             if any(n.startswith("hydra._internal") for n in names):
                 internals.append(str(path.relative_to(PACKAGE)))
-    assert set(offenders) == {"runs/config.py", "runs/run_files.py", "runs/command_line.py"}, offenders
+    assert set(offenders) == {"runs/config.py", "runs/groups.py", "runs/typed_config.py", "runs/run_files.py",
+                              "runs/command_line.py"}, offenders
     assert set(internals) == {"runs/command_line.py"}, internals
 
 

@@ -62,7 +62,8 @@ def test_planner_uses_only_sensed_pursuers(make_env, still_pursuer):
 def test_the_default_scaffold_of_conf_is_the_potential_fields_own_defaults():
     from dataclasses import fields
 
-    from cep.runs.config import TrainRun, default_planner
+    from cep.runs.config import TrainRun
+    from cep.runs.groups import default_planner
 
     own = {f.name: f.default for f in fields(PotentialField) if f.name != "name"}
     assert default_planner() == {"_target_": "cep.agents.planner.PotentialField", **own} and own["k_b"] == 10.0

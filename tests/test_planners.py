@@ -8,7 +8,8 @@ import pytest
 from cep.agents.lookahead import compare_with_planner
 from cep.agents.planner import HeadingSearch, Noisy, Planner, PotentialField, StraightToBoundary, direction, kernel_of
 from cep.agents.planner.kernels import state_uniforms
-from cep.runs.config import ConfigError, build_planner, group_option
+from cep.runs.config import ConfigError
+from cep.runs.groups import build_planner, group_option
 from cep.sim.types import Sensed
 
 

@@ -171,7 +171,7 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
 
     from omegaconf import OmegaConf
 
-    from cep.runs.config import CONF_DIR, group_options
+    from cep.runs.groups import CONF_DIR, group_options
 
     assert set(group_options("pursuit")) == {*STRATEGIES, "learned"}
     for name, cls in STRATEGIES.items():

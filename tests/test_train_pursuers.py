@@ -17,7 +17,8 @@ SMALL = ("learn.timesteps=512", "learn.n_steps=64", "learn.batch_size=64", "lear
 def compose_pursuers():
     from hydra import compose, initialize_config_module
 
-    from cep.runs.config import CONF_PACKAGE, register_configs, to_config
+    from cep.runs.groups import CONF_PACKAGE
+    from cep.runs.typed_config import register_configs, to_config
 
     register_configs()
 

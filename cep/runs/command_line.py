@@ -11,8 +11,10 @@ import sys
 from contextlib import contextmanager
 from typing import Any, Callable, List, Sequence
 
-from cep.runs.config import (CONF_DIR, CONF_PACKAGE, Config, ConfigError, check_environment, dotted_get,
-                             register_configs, to_config)
+from cep.runs.config import Config, ConfigError, dotted_get
+from cep.runs.start_up import check_environment
+from cep.runs.groups import CONF_DIR, CONF_PACKAGE
+from cep.runs.typed_config import register_configs, to_config
 from cep.sim.extras import install_line
 
 

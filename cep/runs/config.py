@@ -1,11 +1,10 @@
 """Typed configuration: dataclass schemas for Hydra and their checks (a run folder's config file:
-:mod:`cep.runs.run_files`).
+:mod:`cep.runs.run_files`; the config groups: :mod:`cep.runs.groups`).
 
-Plain dataclasses; with :mod:`cep.runs.command_line` (the command lines' front end on Hydra) and
-:mod:`cep.runs.run_files`, the modules of the package that import Hydra or OmegaConf (lazily).
-Hydra composes ``cep/conf/train.yaml`` or ``cep/conf/evaluate.yaml`` (the repository's ``conf/``,
-shipped in the package as ``cep.conf``) onto :class:`TrainRun` or :class:`EvaluateRun`;
-:func:`to_config` then refuses keys the schema does not have, builds the dataclasses and checks
+Plain dataclasses (OmegaConf only to read a mapping they are handed as one). Hydra composes ``cep/conf/train.yaml`` or
+``cep/conf/evaluate.yaml`` (the repository's ``conf/``, shipped in the package as ``cep.conf``) onto
+:class:`TrainRun` or :class:`EvaluateRun`; :func:`cep.runs.typed_config.to_config` then refuses keys the schema does
+not have, builds the dataclasses and checks
 every value. Each value is checked once, by its owner: the env and the arena builders their
 parameters, the planner and the scaffold theirs, this module the rest (and the limits of a run:
 memory, seeds, devices); a :class:`cep.sim.checks.ParameterError` from an owner becomes a
@@ -20,23 +19,20 @@ change. :func:`cep.runs.command_line.hydra_entry` composes and checks every job 
 from __future__ import annotations
 
 import math
-import re
-import typing
-from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field, fields, is_dataclass, replace
-from pathlib import Path
-from typing import Any, List, Mapping, Optional, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any, List, Optional, Sequence
 
-import cep.conf
 from cep.agents.policies import SR2L_MODES
 from cep.agents.sac_settings import SACConfig, check_net_arch
 from cep.agents.sr2l import Scaffold
 from cep.runs.limits import (SEED_MAX, MEMORY_FRACTION, MAX_ENVS, MAX_EVAL_BATCH, MAX_EPISODES, MAX_T_MAX,
                               MAX_STATE_SCALE, MIN_K_S, MAX_REWARD_TERM, MAX_TORCH_THREADS, MAX_EVADER_STEP,
                               machine_memory, check_device)
+from cep.runs.config_error import ConfigError, config_keys
+from cep.runs.groups import build_planner, default_planner
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
-from cep.sim import checks, plugins
+from cep.sim import checks
 from cep.sim.arena import MAX_VERTICES
 from cep.sim.checks import ParameterError
 from cep.sim.env import MAX_PURSUERS, MAX_RAYS, MIN_PURSUER_RADIUS, OBSERVATIONS
@@ -51,28 +47,6 @@ TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: a run of days by a typo
 MAX_DISTIL_ROUNDS, MAX_DISTIL_EPISODES, MAX_DISTIL_EPOCHS = 100, 100_000, 1000
 DISTIL_LOSSES = ("mse", "direction")
-#: the Hydra configs: the package ``cep.conf`` (the repository's ``conf/``; inside a wheel, ``cep/conf/``)
-CONF_PACKAGE = "cep.conf"
-CONF_DIR = Path(cep.conf.__file__).resolve().parent
-
-class ConfigError(ParameterError):
-    """An impossible configuration value; the message names the config key, the value and what is allowed."""
-
-    def __init__(self, name: str, value: Any, allowed: str):
-        super().__init__(name, value, " ".join(str(allowed).split()))  # always one line
-
-
-@contextmanager
-def config_keys(prefix: str = "", rename: Mapping[str, str] | None = None):
-    """Turn a ParameterError raised inside into a ConfigError named by its config key: ``rename[name]`` or
-    ``prefix + name``."""
-    try:
-        yield
-    except ConfigError:
-        raise
-    except ParameterError as err:
-        key = (rename or {}).get(err.name) or f"{prefix}{err.name}"
-        raise ConfigError(key, err.value, err.allowed) from None
 
 
 @dataclass
@@ -183,45 +157,6 @@ class EnvConfig:
         previous D_l."""
         values_per_ray = {"state": 1, "channels": 2, "motion": 3}[self.observation]  # checked in check()
         return values_per_ray * self.n_rays + (0 if self.observation == "state" else 1)  # + t_f
-
-
-def group_options(group: str) -> list[str]:
-    """The options of a config group, ``conf/<group>/*.yaml`` by name (nested ones as Hydra names them): the registry
-    of the planners, the pursuit strategies, the arenas."""
-    return sorted(str(p.relative_to(CONF_DIR / group).with_suffix("")) for p in (CONF_DIR / group).rglob("*.yaml"))
-
-
-def default_planner() -> dict:
-    """The default scaffold, conf/planner/pfm.yaml (its gains are PotentialField's own defaults, tests/test_planner)."""
-    return group_option("planner", "pfm")
-
-
-def group_option(group: str, name: str) -> dict:
-    """The plain mapping of ``conf/<group>/<name>.yaml`` (a ConfigError naming the group where there is none), of a
-    config file of one's own (a path ending in .yaml), or ``{"_target_": name}`` for a class path (``my.Planner``)."""
-    from omegaconf import OmegaConf
-
-    if name.endswith((".yaml", ".yml")):
-        checks.require(Path(name).is_file(), group, name, "names no file")
-        return OmegaConf.to_container(OmegaConf.load(name), resolve=True)
-    options = [o for o in group_options(group) if "/" not in o]
-    if "." in name and name not in options:
-        return {"_target_": name}
-    checks.require(name in options, group, name, f"must be one of {', '.join(options)} (the files of conf/{group}/)")
-    return OmegaConf.to_container(OmegaConf.load(CONF_DIR / group / f"{name}.yaml"), resolve=True)
-
-
-def build_planner(spec: Mapping, key: str = "planner"):
-    """The planner a ``planner`` config describes (:func:`cep.sim.plugins.build`: ``_target_``, a class or function
-    of cep or of the user's own module, called with the other keys). A ConfigError names the key at fault: the
-    target that cannot be imported, an argument it does not take, a value it refuses, or a result without
-    ``action``."""
-    with config_keys():
-        planner = plugins.build(spec, key)
-    if not callable(getattr(planner, "action", None)):
-        raise ConfigError(f"{key}._target_", spec["_target_"], "must build a planner: an object with action(sensed) "
-                          "(cep.agents.planner.base)")
-    return planner
 
 
 @dataclass
@@ -664,104 +599,3 @@ class PursuersRun(Config):
         if key.startswith("pursuit"):
             return "cep.train_pursuers trains every pursuer: it follows no pursuit strategy"
         return super().ignored(key)
-
-
-#: env keyword -> the config key it comes from, for the start-up check's messages
-ENV_KEYS = {"n_pursuers": "pursuers", "pursuer_max_speed": "speed_ratio",
-            "pursuer_min_speed": "env.pursuer_min_speed_fraction", "evader_sensing_radius": "sensing_ratio",
-            "pursuit": "pursuit"}
-
-
-def check_environment(cfg: Config) -> dict:
-    """Build and reset the env once at start-up, so a bad arena or parameter fails before any work.
-
-    Returns the env keywords; raises a ConfigError named by the config key.
-    """
-    return start_up_env(cfg)[0]
-
-
-def start_up_env(cfg: Config):
-    """(env keywords, the env after its first reset) of :func:`check_environment`."""
-    from cep.sim.env import ConfinementEscapeEnv
-
-    kwargs = cfg.env_kwargs()
-    rename = {**{k: f"env.{k}" for k in kwargs}, **ENV_KEYS, **{k: f"arena.{k}" for k in cfg.arena.spec()}}
-    try:
-        with config_keys(rename=rename):
-            env = ConfinementEscapeEnv(**kwargs)
-            env.reset(seed=cfg.seed)  # reset too: e.g. a start region leaving no room
-    except ConfigError:
-        raise
-    except ValueError as err:  # a geometric problem of the arena or the start region, said in words
-        key = {"vertices": "arena.vertices", "file": "arena.path"}.get(cfg.arena.kind, "arena")
-        value = {"arena.vertices": cfg.arena.vertices, "arena.path": cfg.arena.path}.get(key, cfg.arena.spec())
-        raise ConfigError(key, value, str(err)) from None
-    return kwargs, env
-
-
-def register_configs() -> None:
-    """Register the schemas for Hydra's ``defaults`` lists (Hydra is imported here only)."""
-    from hydra.core.config_store import ConfigStore
-
-    store = ConfigStore.instance()
-    store.store(name="train_schema", node=TrainRun)
-    store.store(name="evaluate_schema", node=EvaluateRun)
-    store.store(name="train_pursuers_schema", node=PursuersRun)
-
-
-def schema_keys(schema: type = TrainRun, prefix: str = "") -> set[str]:
-    """Every dotted key of a schema (sections and leaves)."""
-    keys = set()
-    hints = typing.get_type_hints(schema)
-    for f in fields(schema):
-        keys.add(prefix + f.name)
-        if is_dataclass(hints[f.name]):
-            keys |= schema_keys(hints[f.name], f"{prefix}{f.name}.")
-    return keys
-
-
-def _check_keys(node, schema: type, prefix: str = "") -> None:
-    """Refuse a key the schema lacks (``+foo=1`` would be dropped silently) or a schema key deleted (``~key``)."""
-    names = [f.name for f in fields(schema)]
-    for key in node.keys():
-        if key not in names:
-            raise ConfigError(f"{prefix}{key}", _plain(node, key), f"unknown key: {prefix[:-1] or 'the config'} has "
-                              f"no {key!r} ({', '.join(names)})")
-    hints = typing.get_type_hints(schema)
-    for f in fields(schema):
-        if f.name not in node:
-            raise ConfigError(f"{prefix}{f.name}", None, "a key of the schema cannot be deleted (~key): set it instead")
-        if is_dataclass(hints[f.name]) and hasattr(node[f.name], "keys"):
-            _check_keys(node[f.name], hints[f.name], f"{prefix}{f.name}.")
-
-
-def _plain(node, key: str) -> Any:
-    """``node[key]`` as plain data, for a message."""
-    from omegaconf import OmegaConf
-
-    try:
-        value = node[key]
-        return OmegaConf.to_container(value) if OmegaConf.is_config(value) else value
-    except Exception:  # an unresolvable interpolation, say: show it as written
-        return "?"
-
-
-def to_config(cfg, schema: type = None) -> Config:
-    """The typed, checked config of a composed Hydra config (raises ConfigError, and only ConfigError)."""
-    from omegaconf import OmegaConf
-    from omegaconf.errors import OmegaConfBaseException
-
-    try:
-        if schema is not None:
-            cfg = OmegaConf.merge(OmegaConf.structured(schema), cfg)
-        _check_keys(cfg, OmegaConf.get_type(cfg))
-        typed = OmegaConf.to_object(cfg)
-    except OmegaConfBaseException as err:
-        raise _omegaconf_error(err) from None
-    return typed.check()
-
-
-def _omegaconf_error(err) -> ConfigError:
-    key = re.sub(r"\[\d+\]$", "", getattr(err, "full_key", None) or "config")
-    value = getattr(err, "value", None)
-    return ConfigError(key, value if value is not None else "?", getattr(err, "msg", str(err)).splitlines()[0])

@@ -31,7 +31,8 @@ import numpy as np
 
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, Policy, load_policy, model_path, saved_agent
 from cep.runs.command_line import hydra_entry, precheck
-from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, check_environment, dotted_get
+from cep.runs.config import Config, ConfigError, DeployConfig, EvaluateRun, dotted_get
+from cep.runs.start_up import check_environment
 from cep.runs.run_files import load_run_config
 from cep.runs.banks import bank_name
 from cep.runs.episodes import Episode, run_episodes, seed_bank

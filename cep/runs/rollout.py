@@ -95,7 +95,8 @@ def main(argv: list[str] | None = None) -> dict:
         except Exception as err:  # a damaged or foreign zip: SB3 and zipfile raise several types
             parser.error(f"argument --model: {args.model} is not a readable SB3 model: {err}")
     else:
-        from cep.runs.config import ConfigError, build_planner, group_option
+        from cep.runs.config import ConfigError
+        from cep.runs.groups import build_planner, group_option
 
         env_kwargs = {"arena": "rect200", "n_pursuers": 30}
         try:

@@ -13,7 +13,9 @@ import functools
 from pathlib import Path
 
 from cep.agents.policies import file_version
-from cep.runs.config import Config, ConfigError, TrainRun, default_planner, to_config
+from cep.runs.config import Config, ConfigError, TrainRun
+from cep.runs.groups import default_planner
+from cep.runs.typed_config import to_config
 
 #: the layout of the config.yaml this cep writes
 CONFIG_VERSION = 1

@@ -43,7 +43,8 @@ from cep.runs.callbacks import EpisodeLogger
 from cep.runs.checkpoints import (has_checkpoint, latest_checkpoint, load_model, load_progress, save_checkpoint,
                                   start_from, write_episodes)
 from cep.runs.command_line import hydra_entry, precheck, quote_override
-from cep.runs.config import ConfigError, TrainRun, check_environment, dotted_get
+from cep.runs.config import ConfigError, TrainRun, dotted_get
+from cep.runs.start_up import check_environment
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
 from cep.runs.records import copy_file, save_model, sha256_file, write_json

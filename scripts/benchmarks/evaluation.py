@@ -33,7 +33,9 @@ import torch
 from bench_output import emit, machine
 
 from cep.analysis.report import cell_of, collect_results
-from cep.runs.config import EvaluateRun, build_planner, check_environment, group_option
+from cep.runs.config import EvaluateRun
+from cep.runs.start_up import check_environment
+from cep.runs.groups import build_planner, group_option
 from cep.runs.run_files import load_run_config
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.sim.env import ConfinementEscapeEnv

@@ -26,7 +26,8 @@ from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
-from cep.runs.config import TrainRun, build_planner, group_option, group_options
+from cep.runs.config import TrainRun
+from cep.runs.groups import build_planner, group_option, group_options
 from cep.runs.records import code_version, read_rows, write_json, write_rows
 
 #: the rows: planners by their conf/planner/ option and overrides; the oracle's budget is headings x horizon

@@ -23,7 +23,7 @@ from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluat
                          study_arguments, verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.runs.config import group_options
+from cep.runs.groups import group_options
 from cep.runs.records import portable
 from cep.runs.scheduler import Step
 

@@ -21,7 +21,8 @@ from cep.agents.policies import PlannerPolicy
 from cep.analysis.report import markdown_table
 from cep.runs.paper import paper_table1
 from cep.runs.banks import NAMED
-from cep.runs.config import EvaluateRun, check_environment
+from cep.runs.config import EvaluateRun
+from cep.runs.start_up import check_environment
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.evaluate import summarise
 

@@ -1,0 +1,204 @@
+"""Pursuers that learn back: a fictitious-play loop of ``cep.train_pursuers`` and the evader retrained against them;
+writes results/learn_back/ and keeps the strongest pursuers as ``pursuit=strongest``.
+
+    python scripts/studies/learn_back.py                          # 3 generations of seed 0, about an hour of one core
+    python scripts/studies/learn_back.py --seeds 0 1 2 --generations 4
+    python scripts/studies/learn_back.py --report-only
+
+Generation 0's evader is ``study/actor_alone``'s run of the seed (its actor alone). Generation g >= 1: pursuers
+learn against evader g - 1 (one PPO policy shared by every pursuer, ``--pursuer-timesteps`` pursuer-steps, 50
+pursuers, V' = R' = 1), then evader g is SR2L retrained against them from evader g - 1's nets (``experiment=study/
+actor_alone pursuit=learned train.init_from=<evader g - 1>``, 100 episodes a Table 1 cell each and 2 DAgger rounds
+of 500 episodes: ``--train-override``). Every evader then plays every generation's pursuers
+and the intercepting ones on the same 1000 test-bank episodes of 50 pursuers, V' = R' = 1 (actor alone). A
+generation's exploitability, each side's: how far the other side's best response moves the escape rate, the
+pursuers' (evader g - 1 against pursuers g - 1, or the interceptors for g = 1, minus against pursuers g) and the
+evader's (evader g minus evader g - 1, both against pursuers g). The strongest pursuers, those the evaders escape
+least on average, are copied to results/learn_back/strongest/ (what conf/pursuit/strongest.yaml plays). Resumable:
+each training resumes from its checkpoints, each evaluation is kept in outcomes.json the moment it is played.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+
+from benchmark import bits, unbits
+from study_steps import ROOT, cep, run
+
+from cep.analysis.report import markdown_table
+from cep.analysis.significance import paired
+from cep.runs.banks import named_bank
+from cep.runs.records import code_version, write_json
+
+CELL = ["pursuers=50", "ratios=v1_r1"]
+
+
+def evader_run(args, seed: int, g: int) -> Path:
+    if g == 0:
+        for folder in (ROOT / "outputs" / "benchmark" / "runs", ROOT / "results" / "paper" / "models"):
+            if (folder / f"actor_alone_seed{seed}" / "model.zip").is_file():
+                return folder / f"actor_alone_seed{seed}"
+        raise SystemExit(f"no study/actor_alone run of seed {seed}: train it (scripts/studies/benchmark.py)")
+    return args.work / f"seed{seed}" / f"evader_g{g}"
+
+
+def pursuers_run(args, seed: int, g: int) -> Path:
+    return args.work / f"seed{seed}" / f"pursuers_g{g}"
+
+
+def trained(folder: Path) -> bool:
+    return (folder / "metrics.json").is_file()
+
+
+def train_generation(args, seed: int, g: int) -> None:
+    """Generation g's pursuers against evader g - 1, then evader g against them (each resumed where it stopped)."""
+    pursuers, evader = pursuers_run(args, seed, g), evader_run(args, seed, g)
+    if not trained(pursuers):
+        shutil.rmtree(pursuers, ignore_errors=True)  # a PPO run has no checkpoints: an interrupted one starts again
+        run(cep("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
+                f"learn.timesteps={args.pursuer_timesteps}", f"seed={seed}", *CELL, f"hydra.run.dir={pursuers}"))
+    if not trained(evader):
+        if (evader / "checkpoints").is_dir():
+            run(cep("cep.train", f"resume={evader}"))
+        else:
+            run(cep("cep.train", f"experiment={args.evader_experiment}", f"seed={seed}",
+                    f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=learned",
+                    f"pursuit.model={pursuers}", *args.train_override, "train.progress_bar=false",
+                    f"hydra.run.dir={evader}"))
+
+
+def opponents(args, seed: int) -> dict[str, dict]:
+    """The pursuit strategies the evaders play: the interceptors and each generation's learned pursuers."""
+    found = {"intercept": {"_target_": "cep.sim.pursuit.Intercept"}}
+    for g in range(1, args.generations + 1):
+        found[f"g{g}"] = {"_target_": "cep.agents.learned_pursuit.LearnedPursuit",
+                          "model": str(pursuers_run(args, seed, g))}
+    return found
+
+
+def play(evader: Path, pursuit: dict, episodes: int) -> list[bool]:
+    """The evader's actor alone against ``pursuit`` on the first test-bank episodes of 50 pursuers, V' = R' = 1."""
+    from dataclasses import replace
+
+    import torch
+
+    from cep.agents.policies import load_policy
+    from cep.runs.episodes import run_episodes
+    from cep.runs.run_files import load_run_config
+
+    torch.set_num_threads(1)
+    cfg = replace(load_run_config(evader), pursuers=50, speed_ratio=1.0, sensing_ratio=1.0, pursuit=pursuit)
+    seeds = list(range(named_bank("test"), named_bank("test") + episodes))
+    return [e.escaped for e in run_episodes(cfg.env_kwargs(), load_policy(evader, "actor"), seeds)]
+
+
+def evaluate(args, seed: int, outcomes: dict, path: Path) -> None:
+    code = code_version(ROOT)
+    for g in range(args.generations + 1):
+        for name, pursuit in opponents(args, seed).items():
+            key = f"{seed}/evader_g{g}/{name}"
+            if outcomes.get(key, {}).get("episodes") == args.episodes:
+                continue
+            escaped = play(evader_run(args, seed, g), pursuit, args.episodes)
+            outcomes[key] = {"episodes": len(escaped), "escaped": bits(escaped), "code": code}
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_json(dict(sorted(outcomes.items())), path)
+            print(f"{key}: {100 * sum(escaped) / len(escaped):.1f}%", flush=True)
+
+
+def report(args, outcomes: dict) -> dict:
+    def escapes(seed, g, name):
+        found = outcomes.get(f"{seed}/evader_g{g}/{name}")
+        return unbits(found["escaped"], found["episodes"]) if found else None
+
+    def pct(flags):
+        return round(100 * sum(flags) / len(flags), 2)
+
+    summary, matrix, generations = {"episodes": args.episodes, "cell": "V1.0_R1.0_m50", "seeds": {}}, [], []
+    for seed in args.seeds:
+        entry = {"matrix": {}, "generations": []}
+        names = list(opponents(args, seed))
+        for g in range(args.generations + 1):
+            row = {name: escapes(seed, g, name) for name in names}
+            entry["matrix"][f"evader_g{g}"] = {n: pct(e) for n, e in row.items() if e}
+            matrix.append([seed, f"evader {g}", *("-" if not e else f"{pct(e):g}" for e in row.values())])
+        for g in range(1, args.generations + 1):
+            before = escapes(seed, g - 1, "intercept" if g == 1 else f"g{g - 1}")
+            against = escapes(seed, g - 1, f"g{g}")
+            answered = escapes(seed, g, f"g{g}")
+            if not (before and against and answered):
+                continue
+            pursuers_test, evader_test = paired(against, before), paired(answered, against)
+            generation = {"generation": g, "pursuers_drop": round(pct(before) - pct(against), 2),
+                          "pursuers_p": pursuers_test.p, "evader_gain": round(pct(answered) - pct(against), 2),
+                          "evader_p": evader_test.p}
+            entry["generations"].append(generation)
+            generations.append([seed, g, f"{pct(before):g} -> {pct(against):g}", f"{generation['pursuers_drop']:g}",
+                                f"{pursuers_test.p:.3g}", f"{pct(against):g} -> {pct(answered):g}",
+                                f"{generation['evader_gain']:g}", f"{evader_test.p:.3g}"])
+        learned = [n for n in names if n != "intercept"]
+        means = {n: [entry["matrix"][e][n] for e in entry["matrix"] if n in entry["matrix"][e]] for n in learned}
+        means = {n: sum(v) / len(v) for n, v in means.items() if len(v) == args.generations + 1}
+        if means:
+            entry["strongest"] = min(means, key=means.get)
+            entry["strongest_mean_escape"] = round(means[entry["strongest"]], 2)
+        summary["seeds"][str(seed)] = entry
+    best = [(e["strongest_mean_escape"], seed, e["strongest"]) for seed, e in summary["seeds"].items()
+            if "strongest" in e]
+    if best:
+        _, seed, name = min(best)
+        summary["strongest"] = {"seed": int(seed), "generation": int(name[1:]), "mean_escape": min(best)[0]}
+        source = pursuers_run(args, int(seed), int(name[1:]))
+        strongest = args.out / "strongest"
+        strongest.mkdir(parents=True, exist_ok=True)
+        for file in ("model.zip", "config.yaml"):
+            shutil.copyfile(source / file, strongest / file)
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_json(summary, args.out / "learn_back.json")
+    heads = ["seed", "evader", "intercept", *(f"pursuers {g}" for g in range(1, args.generations + 1))]
+    lines = ["# Pursuers that learn back", "",
+             f"Escape % of each generation's evader (its actor alone) on the same {args.episodes} test-bank episodes "
+             "of 50 pursuers, V' = R' = 1, against the interceptors and each generation's learned pursuers.", "",
+             *markdown_table(heads, matrix), "",
+             "Exploitability per generation: the pursuers' best response (escape of evader g - 1 before, against the "
+             "interceptors for g = 1 or pursuers g - 1, and against pursuers g) and the evader's (evader g - 1 and "
+             "evader g against pursuers g), in points, with McNemar's exact p on the same episodes.", "",
+             *markdown_table(["seed", "generation", "pursuers learn: escape", "drop", "p", "evader learns: escape",
+                              "gain", "p"], generations), ""]
+    if best:
+        lines.append(f"Strongest pursuers (the least escaped on average over every evader): seed {seed}, generation "
+                     f"{name[1:]}, {min(best)[0]:.1f}% mean escape; `pursuit=strongest` plays them.")
+    (args.out / "learn_back.md").write_text("\n".join(lines) + "\n")
+    return summary
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--generations", type=int, default=3)
+    parser.add_argument("--pursuer-timesteps", type=int, default=1_000_000)
+    parser.add_argument("--episodes", type=int, default=1000)
+    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "learn_back")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "learn_back")
+    parser.add_argument("--evader-experiment", default="study/actor_alone")
+    parser.add_argument("--train-override", nargs="*", default=["train.episodes=100", "train.distil_rounds=2"],
+                        metavar="KEY=VALUE", help="the evader's budget (default: 100 SR2L episodes, 2 DAgger rounds)")
+    parser.add_argument("--report-only", action="store_true")
+    args = parser.parse_args(argv)
+    args.work, args.out = args.work.resolve(), args.out.resolve()
+    path = args.out / "outcomes.json"
+    outcomes = json.loads(path.read_text()) if path.is_file() else {}
+    if not args.report_only:
+        for seed in args.seeds:
+            for g in range(1, args.generations + 1):
+                train_generation(args, seed, g)
+            evaluate(args, seed, outcomes, path)
+    report(args, outcomes)
+    print((args.out / "learn_back.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -26,10 +26,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import platform
 import shlex
-import subprocess
 import sys
 import time
 from datetime import datetime, timezone
@@ -47,8 +45,9 @@ from cep.runs.banks import named_bank
 from cep.runs.command_line import quote_override
 from cep.runs.run_files import load_run_config
 from cep.runs.episodes import read_episodes
+from cep.runs.paper import DEFAULT_CELL
 from cep.runs.records import code_version, copy_file, portable, write_json, write_rows
-from cep.runs.scheduler import Step, run_steps
+from cep.runs.scheduler import Step, command, machine, run_command, run_steps
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the report's policies, in the headline's order: name -> its name in the headline
@@ -67,7 +66,6 @@ TRAININGS = {"sr2l": ("sr2l", []), "iac": ("iac", []), "iac_1000": ("iac", []),
              "actor_alone": ("sr2l", ["experiment=study/actor_alone"])}
 #: the IAC rows paired against SR2L deployed of the same training seed, besides PFM
 AGAINST_SR2L = ("iac_1000", "iac")
-DEFAULT_CELL = (1.5, 1.5, 30)
 VERSIONED = ("numpy", "numba", "torch", "stable-baselines3", "gymnasium", "pymunk", "shapely", "scipy", "rliable",
              "hydra-core", "omegaconf")
 
@@ -98,12 +96,10 @@ class StepLog:
 
 def run(cmd: list[str] | Callable[[], object]) -> float:
     """Run one step (a command from the repository root, or a function of this script); returns its wall time."""
+    if not callable(cmd):
+        return run_command(cmd, ROOT, {"HYDRA_FULL_ERROR": "1"})
     start = time.perf_counter()
-    if callable(cmd):
-        cmd()
-    else:
-        print("+", shown(cmd), flush=True)
-        subprocess.run(cmd, cwd=ROOT, check=True, env={**os.environ, "HYDRA_FULL_ERROR": "1"})
+    cmd()
     return round(time.perf_counter() - start, 1)
 
 
@@ -125,8 +121,7 @@ def commands_page(args, work: Path, out: Path, reused: dict) -> str:
     return "# The commands of this reproduction, in order\n\n```bash\n" + "\n".join(lines) + "\n```\n"
 
 
-def cep(*args: str) -> list[str]:
-    return [sys.executable, "-m", *args]
+cep = command  # a step's command: python -m <args>
 
 
 #: the policies evaluated from each training: policy -> (training, its cep.evaluate arguments)
@@ -252,8 +247,7 @@ def provenance(args, argv: list[str], started: str, timing: dict, work: Path, st
     return {"commit": code_version(ROOT), "steps": steps,
             "command": "python scripts/reproduce.py " + " ".join(shlex.quote(str(portable(a, ROOT))) for a in argv),
             "started": started, "finished": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-            "machine": {"node": platform.node(), "processor": platform.processor() or platform.machine(),
-                        "cpus": os.cpu_count(), "system": platform.platform()},
+            "machine": machine(),
             "versions": versions,
             "banks": {"test": {"first_seed": named_bank("test"), "episodes_per_cell": args.episodes},
                       "training": "seed s plays reset(seed=(s + 1) * 2^24 + k) (cep.runs.banks)"},

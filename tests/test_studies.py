@@ -107,3 +107,26 @@ def test_the_oracle_study_plays_each_chunk_once_and_pairs_the_oracle_with_the_be
     oracle.main(argv)  # everything played: nothing again
     assert "0 chunks to play" in capsys.readouterr().out
     assert (tmp_path / "episodes.csv").read_text().splitlines() == rows
+
+
+def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_and_plays_it_once(tmp_path, capsys):
+    import benchmark
+
+    flags = [True, False, False, True, True, False, False, False, True]
+    assert benchmark.unbits(benchmark.bits(flags), len(flags)) == flags and benchmark.bits(flags) == "1901"
+    argv = ["--rows", "pfm", "actor_alone", "--strategies", "intercept", "--cells", "10", "--episodes", "3",
+            "--seeds", "0", "--no-train", "--jobs", "1", "--work", str(tmp_path / "work"), "--out", str(tmp_path)]
+    benchmark.main(argv)  # actor_alone's seed 0: the committed run (results/paper/models/)
+    outcomes = json.loads((tmp_path / "outcomes.json").read_text())
+    assert set(outcomes) == {"pfm/-/intercept/V1.0_R1.0_m10", "actor_alone/0/intercept/V1.0_R1.0_m10"}
+    assert all(o["episodes"] == 3 for o in outcomes.values())
+    found = json.loads((tmp_path / "benchmark.json").read_text())
+    learned = next(c for c in found["cells"] if c["row"] == "actor_alone")
+    planner = next(c for c in found["cells"] if c["row"] == "pfm")
+    mine = benchmark.unbits(outcomes["actor_alone/0/intercept/V1.0_R1.0_m10"]["escaped"], 3)
+    assert learned["escape_pct"] == round(100 * sum(mine) / 3, 2) and learned["best_planner"] == "pfm"
+    assert learned["verdict"] in ("above", "tied", "below") and "verdict" not in planner
+    assert found["runs"]["actor_alone"]["0"] == "results/paper/models/actor_alone_seed0"
+    capsys.readouterr()
+    benchmark.main(argv)
+    assert "0 (row, seed, strategy, cell) to play" in capsys.readouterr().out

@@ -9,6 +9,8 @@ from pathlib import Path
 
 REFERENCE = Path(__file__).resolve().parents[1] / "reference"
 Cell = tuple[float, float, int]
+#: the paper's default cell (V', R', m): where Figs. 3-5 and the convergence study play
+DEFAULT_CELL: Cell = (1.5, 1.5, 30)
 
 
 def paper_table1() -> dict[Cell, dict]:

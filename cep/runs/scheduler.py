@@ -1,14 +1,23 @@
-"""Independent steps of a pipeline, ``jobs`` at a time, each as soon as the steps it needs have finished.
+"""The studies' runner: independent steps of a pipeline, ``jobs`` at a time, each as soon as the steps it needs have
+finished (:func:`run_steps`); the commands they run (:func:`command`, :func:`run_command`); in-process jobs spread
+over processes (:func:`in_processes`); and the record of the machine that ran them (:func:`machine`).
 
-``scripts/reproduce.py`` uses it so that no core waits for a whole phase: the planner's sweeps start
-while the SR2L training still runs, and each policy's sweep starts when its own training ends.
+``scripts/reproduce.py`` and every study of ``scripts/studies/`` use it, so that no core waits for a whole phase: the
+planner's sweeps start while the SR2L training still runs, and each policy's sweep starts when its own training ends.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+import os
+import platform
+import subprocess
+import sys
+import time
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, ThreadPoolExecutor, as_completed, wait
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any, Callable, Iterator, Sequence
 
 
 @dataclass(frozen=True)
@@ -63,3 +72,33 @@ def _record(future: Future, step: Step, timing: dict, done: set) -> BaseExceptio
         timing[step.name] = future.result()
         done.add(step.name)
     return error
+
+
+def command(*args: str) -> list[str]:
+    """``python -m <args>`` with this interpreter: a step's command."""
+    return [sys.executable, "-m", *args]
+
+
+def run_command(cmd: list[str], cwd: Path, env: dict | None = None) -> float:
+    """Run one command from ``cwd`` (shown first, as it runs), raising on a non-zero exit; its wall seconds."""
+    start = time.perf_counter()
+    print("+", " ".join(cmd), flush=True)
+    subprocess.run(cmd, cwd=cwd, check=True, env=None if env is None else {**os.environ, **env})
+    return round(time.perf_counter() - start, 1)
+
+
+def in_processes(function: Callable, items: Sequence[tuple], jobs: int) -> Iterator[tuple[tuple, Any]]:
+    """``function(*item)`` for every item, ``jobs`` processes at a time (forked: SubprocVecEnv and numba's compiled
+    code come along), yielding (item, result) as each finishes, so a study can keep every result the moment it has
+    it."""
+    with ProcessPoolExecutor(jobs, mp_context=get_context("fork")) as pool:
+        futures = {pool.submit(function, *item): item for item in items}
+        for future in as_completed(futures):
+            yield futures[future], future.result()
+
+
+def machine() -> dict:
+    """The machine a measurement ran on: node, Python, processor, cores, system and its load."""
+    return {"node": platform.node(), "python": platform.python_version(),
+            "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+            "system": platform.platform(), "load_average_1_5_15_min": [round(x, 2) for x in os.getloadavg()]}

@@ -31,7 +31,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from bench_output import emit, machine
+from bench_output import emit
+
+from cep.runs.scheduler import machine
 
 import cep
 from cep.agents.planner import PotentialField

@@ -30,7 +30,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from bench_output import emit, machine
+from bench_output import emit
+
+from cep.runs.scheduler import machine
 
 from cep.analysis.report import cell_of, collect_results
 from cep.runs.config import EvaluateRun

@@ -29,7 +29,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from bench_output import emit, machine
+from bench_output import emit
+
+from cep.runs.scheduler import machine
 
 from cep.runs.config import TrainRun
 from cep.runs.records import code_version

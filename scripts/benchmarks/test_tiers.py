@@ -17,7 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-from bench_output import emit, machine
+from bench_output import emit
+
+from cep.runs.scheduler import machine
 
 from cep.runs.records import code_version
 

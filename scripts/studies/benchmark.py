@@ -24,9 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
-from multiprocessing import get_context
 from pathlib import Path
 
 from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder, cep, run
@@ -37,7 +35,7 @@ from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
 from cep.runs.records import code_version, write_json
-from cep.runs.scheduler import Step, run_steps
+from cep.runs.scheduler import Step, in_processes, run_steps
 
 #: the rows: (what plays, its planner option or its run's name, the mode of a run's policy)
 PLANNERS = {"pfm": "pfm", "search": "search"}
@@ -286,14 +284,11 @@ def main(argv=None) -> None:
         todo = to_play(args, outcomes)
         print(f"{len(todo)} (row, seed, strategy, cell) to play", flush=True)
         code = code_version(ROOT)
-        with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
-            futures = [pool.submit(play, args, *item, code) for item in todo]
-            for future in as_completed(futures):
-                name, record = future.result()
-                outcomes[name] = record
-                args.out.mkdir(parents=True, exist_ok=True)
-                write_json(dict(sorted(outcomes.items())), path)
-                print(f"{name}: {record['seconds']} s", flush=True)
+        for _, (name, record) in in_processes(play, [(args, *item, code) for item in todo], args.jobs):
+            outcomes[name] = record
+            args.out.mkdir(parents=True, exist_ok=True)
+            write_json(dict(sorted(outcomes.items())), path)
+            print(f"{name}: {record['seconds']} s", flush=True)
     report(args, outcomes)
     print((args.out / "benchmark.md").read_text())
 

@@ -16,9 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
-from multiprocessing import get_context
 from pathlib import Path
 
 from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder
@@ -29,6 +27,7 @@ from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
 from cep.runs.records import code_version, read_rows, write_json, write_rows
+from cep.runs.scheduler import in_processes
 
 #: the rows: planners by their conf/planner/ option and overrides; the oracle's budget is headings x horizon
 #: simulated steps a decision (a decision every ``replan`` steps)
@@ -162,19 +161,16 @@ def main(argv=None) -> None:
     spent = json.loads(summary.read_text())["spent"] if summary.is_file() else {}
     todo = [] if args.report_only else chunks(args, done)
     print(f"{len(todo)} chunks to play", flush=True)
-    with ProcessPoolExecutor(args.jobs, mp_context=get_context("fork")) as pool:
-        code = code_version(ROOT)
-        futures = {pool.submit(play_chunk, *chunk, code): chunk for chunk in todo}
-        for future in as_completed(futures):
-            new, seconds, steps = future.result()
-            row, strategy, cell, seeds = futures[future]
-            rows += new
-            key = f"{row}/{strategy}/{cell_folder(cell)}"
-            spent[key] = [spent.get(key, [0.0, 0])[0] + seconds, spent.get(key, [0.0, 0])[1] + steps]
-            args.out.mkdir(parents=True, exist_ok=True)
-            write_rows(sorted(rows, key=lambda r: (r["row"], r["strategy"], r["cell"], int(r["seed"]))), path, FIELDS)
-            print(f"{key}: seeds {seeds[0]}-{seeds[-1]}, {steps / seconds:.0f} env steps/s", flush=True)
-            report(args, rows, spent)
+    code = code_version(ROOT)
+    for (row, strategy, cell, seeds, _), (new, seconds, steps) in in_processes(
+            play_chunk, [(*chunk, code) for chunk in todo], args.jobs):
+        rows += new
+        key = f"{row}/{strategy}/{cell_folder(cell)}"
+        spent[key] = [spent.get(key, [0.0, 0])[0] + seconds, spent.get(key, [0.0, 0])[1] + steps]
+        args.out.mkdir(parents=True, exist_ok=True)
+        write_rows(sorted(rows, key=lambda r: (r["row"], r["strategy"], r["cell"], int(r["seed"]))), path, FIELDS)
+        print(f"{key}: seeds {seeds[0]}-{seeds[-1]}, {steps / seconds:.0f} env steps/s", flush=True)
+        report(args, rows, spent)
     report(args, rows, spent)
 
 

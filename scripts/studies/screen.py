@@ -18,10 +18,10 @@ import argparse
 import json
 import subprocess
 import sys
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 from cep.analysis.report import cell_of, collect_results, markdown_table, metrics_row
+from cep.runs.scheduler import Step, run_steps
 
 ROOT = Path(__file__).resolve().parents[2]
 SCREEN_CELLS = ["1,1,50", "1,1,20", "1.5,1.5,30", "2,2,50"]
@@ -138,12 +138,11 @@ def main(argv=None) -> None:
     if not args.analyse_only:
         (args.out / "pfm").mkdir(parents=True, exist_ok=True)
         jobs = [(label, overrides, seed) for seed in args.seeds for label, overrides in variants.items()]
-        with ThreadPoolExecutor(args.jobs) as pool:
-            futures = [pool.submit(evaluate_cells, None, ["agent=planner"], args.cells, args.eval_episodes,
-                                   args.out / "pfm")]
-            futures += [pool.submit(train_and_screen, *job, args) for job in jobs]
-            for future in futures:
-                future.result()
+        steps = [Step("pfm", lambda: evaluate_cells(None, ["agent=planner"], args.cells, args.eval_episodes,
+                                                   args.out / "pfm"))]
+        steps += [Step(f"{label}_{seed}", lambda job=(label, overrides, seed): train_and_screen(*job, args))
+                  for label, overrides, seed in jobs]
+        run_steps(steps, args.jobs, lambda step: step() or 0.0)
     rows = summarise(args, variants)
     lines = table(rows, args)
     (args.out / "screen.md").write_text("\n".join(lines) + "\n")

@@ -9,34 +9,27 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 from cep.analysis.convergence import DURING_TRAINING
+from cep.analysis.significance import VERDICTS
 from cep.analysis.report import cell_key, collect_cells, convergence_episode, table1_rows
 from cep.runs.checkpoints import latest_checkpoint
 from cep.runs.config import ConfigError
+from cep.runs.paper import DEFAULT_CELL
 from cep.runs.records import read_rows
-from cep.runs.scheduler import Step, run_steps
+from cep.runs.scheduler import Step, command, run_command, run_steps
 
 ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_CELL = (1.5, 1.5, 30)
 CELLS = [DEFAULT_CELL, (1.0, 1.0, 10), (1.0, 1.0, 20), (1.0, 1.0, 30), (1.0, 1.0, 40), (1.0, 1.0, 50)]
-VERDICTS = ("above", "tied", "below")
 
 
-def cep(*args: str) -> list[str]:
-    return [sys.executable, "-m", *args]
+cep = command  # a step's command: python -m <args>
 
 
 def run(cmd: list[str]) -> float:
     """Run one command from the repository root; its wall seconds."""
-    start = time.perf_counter()
-    print("+", " ".join(cmd), flush=True)
-    subprocess.run(cmd, cwd=ROOT, check=True)
-    return round(time.perf_counter() - start, 1)
+    return run_command(cmd, ROOT)
 
 
 def cell_folder(cell: tuple) -> str:

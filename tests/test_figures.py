@@ -4,7 +4,7 @@ from cep.agents.planner import PotentialField
 from cep.agents.policies import PlannerPolicy
 from cep.analysis.figures import episode_figures, monte_carlo_figure, per_block, record_episode
 from cep.runs.episodes import Episode
-from cep.sim.reward import state, time_factor
+from cep.sim.observation import state, time_factor
 
 
 def test_a_recorded_episode_has_its_frames_and_the_snapshot_the_agent_saw():

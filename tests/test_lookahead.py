@@ -7,7 +7,8 @@ from cep.agents.lookahead import compare_with_planner, predicted_return
 from cep.agents.planner import PotentialField
 from cep.agents.sr2l import Scaffold, percentage_difference, scaffold_step
 from cep.sim.checks import ParameterError
-from cep.sim.reward import predict_reward, predict_step, time_factor
+from cep.sim.observation import time_factor
+from cep.sim.reward import predict_reward, predict_step
 
 PLANNER = PotentialField()
 

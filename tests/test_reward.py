@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from cep.sim.arena import Arena
-from cep.sim.reward import boundary_levels, lidar_levels, predict_reward, state, time_factor
+from cep.sim.observation import boundary_levels, lidar_levels, state, time_factor
+from cep.sim.reward import predict_reward
 from cep.sim.geometry import Boundary, ray_directions
 from cep.sim.types import RewardParams, Sensed
 

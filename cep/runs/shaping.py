@@ -20,7 +20,7 @@ import numpy as np
 
 import cep
 from cep.runs.banks import training_start
-from cep.sim.reward import time_factor
+from cep.sim.observation import time_factor
 
 #: the stream of a reset seed that draws a cell of a CellMixture (the env's own start state uses the seed itself)
 CELL_DRAW_STREAM = 1

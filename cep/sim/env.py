@@ -17,7 +17,8 @@ from cep.sim.arena import Arena, uniform_in_box
 from cep.sim.geometry import Boundary, nearest_point, ray_directions, ray_ranges
 from cep.sim.pursuers import min_distance_during_step, pursuer_velocities
 from cep.sim.pursuit import Commanded, PaperPursuit, PursuitSituation, clip_speeds, finite_commands, pursuit_strategy
-from cep.sim.reward import channel_observation, observation, outcome, regret, reward_value
+from cep.sim.observation import channel_observation, observation
+from cep.sim.reward import outcome, regret, reward_value
 from cep.sim.sensors import candidate_rays, cast_rays, ray_ends
 from cep.sim.snapshot import Snapshot, state_fingerprint
 from cep.sim.types import RewardParams, Sensed

@@ -1,4 +1,4 @@
-"""The paper's state and reward (Eqs. timefactor, state, reward) and the one-step reward estimator.
+"""The paper's reward (Eq. reward) and the one-step reward estimator (the state: :mod:`cep.sim.observation`).
 
 Each equation is computed here and only here. The environment's step and SR2L's one-step
 estimate both call :func:`regret`, :func:`outcome` and :func:`reward_value`, so the estimator
@@ -22,34 +22,11 @@ import math
 import numpy as np
 from numba import njit
 
+from cep.sim.observation import time_factor
 from cep.sim.pursuers import min_distance_during_step
 from cep.sim.geometry import Boundary, nearest_point, path_leaves
 from cep.sim.types import RewardParams, Sensed
 from cep.sim.world import evader_velocity
-
-
-@njit(cache=True)
-def time_factor(t: float, t_max: float) -> float:
-    """Eq. (timefactor): t_f = (1 - t / t_max) / 2."""
-    return (1.0 - t / t_max) / 2.0
-
-
-@njit(cache=True)
-def lidar_levels(ranges: np.ndarray, max_range: float, k_s: float) -> np.ndarray:
-    """D_l = K_s * z_i / R_e (paper Section IV-B)."""
-    return k_s * ranges / max_range
-
-
-@njit(cache=True)
-def boundary_levels(ranges: np.ndarray, max_boundary_distance: float, k_s: float) -> np.ndarray:
-    """D_b = K_s * (1 - b_i / R_b), clipped to [0, K_s] (b_i > R_b is possible away from the start)."""
-    return k_s * np.minimum(np.maximum(1.0 - ranges / max_boundary_distance, 0.0), 1.0)
-
-
-@njit(cache=True)
-def state(d_l: np.ndarray, d_b: np.ndarray, t_f: float, w_l: float, w_b: float) -> np.ndarray:
-    """Eq. (state): s = t_f * (W_l * D_l + W_b * D_b) / (W_l + W_b)."""
-    return t_f * (w_l * d_l + w_b * d_b) / (w_l + w_b)
 
 
 @njit(cache=True)
@@ -154,28 +131,3 @@ def predicted_transition(t_next, t_max, evader, pursuers, pursuer_velocities, bo
     escaped, captured = outcome(min_distance_during_step(pursuers, pursuers_next, evader, evader_next),
                                 capture_radius, inside, evader, evader_next, edge_starts, edge_vectors, inv_edge_sq)
     return r, escaped, captured, evader_next, pursuers_next, signed, bx, by
-
-
-@njit(cache=True)
-def observation(lidar: np.ndarray, boundary_ranges: np.ndarray, max_range: float, max_boundary_distance: float,
-                k_s: float, t: float, t_max: float, w_l: float, w_b: float, obs: np.ndarray, d_l: np.ndarray,
-                d_b: np.ndarray) -> None:
-    """One step's observation in one compiled call, written into ``obs`` (float32), ``d_l`` and ``d_b``:
-    Eq. (state) on the LIDAR and boundary levels with Eq. (timefactor)."""
-    d_l[:] = lidar_levels(lidar, max_range, k_s)
-    d_b[:] = boundary_levels(boundary_ranges, max_boundary_distance, k_s)
-    obs[:] = state(d_l, d_b, time_factor(t, t_max), w_l, w_b)
-
-
-@njit(cache=True)
-def channel_observation(lidar: np.ndarray, boundary_ranges: np.ndarray, max_range: float,
-                        max_boundary_distance: float, k_s: float, t: float, t_max: float, obs: np.ndarray,
-                        d_l: np.ndarray, d_b: np.ndarray) -> None:
-    """The channels observation (beyond the paper) in one compiled call, written into ``obs`` (float32, 2 N_s + 1),
-    ``d_l`` and ``d_b``: the two terms of Eq. (state) side by side instead of summed, then Eq. (timefactor)."""
-    n = d_l.shape[0]
-    d_l[:] = lidar_levels(lidar, max_range, k_s)
-    d_b[:] = boundary_levels(boundary_ranges, max_boundary_distance, k_s)
-    obs[:n] = d_l
-    obs[n:2 * n] = d_b
-    obs[2 * n] = time_factor(t, t_max)

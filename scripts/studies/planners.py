@@ -22,8 +22,11 @@ from study_steps import (CELLS, Plan, cell_name, mean_escape, per_seed, plateau,
                          verdict_counts)
 
 from cep.analysis.report import add_paired, markdown_table
+from cep.runs.groups import group_options
 
-PLANNERS = ["pfm", "pfm_kb1", "straight", "search", "noisy"]
+#: every planner of conf/planner/ that can scaffold (the oracle plans on the true simulator: agent=planner only), the
+#: default first
+PLANNERS = sorted((p for p in group_options("planner") if p != "oracle"), key=lambda p: (p != "pfm", p))
 SETTINGS = {"defaults": [], "algorithm1": ["experiment=paper/algorithm1"]}
 POLICIES = ("deployed", "actor")
 

@@ -285,7 +285,7 @@ def main(argv=None) -> None:
         print(f"{len(todo)} (row, seed, strategy, cell) to play", flush=True)
         code = code_version(ROOT)
         for _, (name, record) in in_processes(play, [(args, *item, code) for item in todo], args.jobs):
-            outcomes[name] = record
+            outcomes = {**(json.loads(path.read_text()) if path.is_file() else {}), name: record}  # another run's too
             args.out.mkdir(parents=True, exist_ok=True)
             write_json(dict(sorted(outcomes.items())), path)
             print(f"{name}: {record['seconds']} s", flush=True)

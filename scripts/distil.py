@@ -3,7 +3,8 @@ training), writing a new run folder: OUT/model.zip (the distilled model), OUT/mo
 OUT/config.yaml (the run's, with the train.distil_* values used) and OUT/distil.json (what the distillation did).
 
     python scripts/distil.py RUN OUT [train.distil_rounds=4] [train.distil_episodes=500] [train.distil_epochs=10] \
-        [train.distil_lr=1e-4] [train.distil_seed=4000000] [train.distil_loss=mse|direction]
+        [train.distil_lr=1e-4] [train.distil_seed=4000000] [train.distil_loss=mse|direction] \
+        [train.distil_teacher=deployed|<conf/planner option>] [train.cells=default|table1|table1_v1] [pursuit=<option>]
     python -m cep.evaluate model=OUT eval.policy=actor          # the distilled actor alone
 """
 
@@ -17,12 +18,14 @@ from dataclasses import replace
 from pathlib import Path
 
 from cep.runs.config import ConfigError
+from cep.runs.groups import group_option
 from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.distil import distil_deployed
 from cep.runs.train import BEFORE_DISTIL
 
 KEYS = {"train.distil_rounds": int, "train.distil_episodes": int, "train.distil_epochs": int,
-        "train.distil_lr": float, "train.distil_seed": int, "train.distil_loss": str}
+        "train.distil_lr": float, "train.distil_seed": int, "train.distil_loss": str, "train.distil_teacher": str,
+        "train.cells": str, "pursuit": str}
 
 
 def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
@@ -36,9 +39,12 @@ def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
         if not sep or key not in KEYS:
             raise ConfigError("overrides", item, f"must be KEY=VALUE with KEY one of {', '.join(KEYS)}")
         try:
-            values[key.split(".")[1]] = KEYS[key](text)
+            values[key.split(".")[-1]] = KEYS[key](text)
         except ValueError:
             raise ConfigError(key, text, f"must be {'an integer' if KEYS[key] is int else 'a number'}") from None
+    pursuit = values.pop("pursuit", None)  # the distillation's pursuers: a conf/pursuit/ option (the run's own)
+    if pursuit is not None:
+        cfg = replace(cfg, pursuit=group_option("pursuit", pursuit))
     cfg = replace(cfg, train=replace(cfg.train, **{"distil_rounds": 4, **values})).check()
     zip_path = model_path(run)
     if saved_agent(zip_path) != "sr2l":

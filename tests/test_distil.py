@@ -114,6 +114,8 @@ def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away
     (("train.distil_rounds=1", "train.distil_seed=999800"),  # 999,800 + 500 episodes reach the eval bank's 1,000,000
      r"train.distil_seed=999800: the distillation's episodes \(reset seeds train.distil_seed \+ k, k < 500: "
      r"\[999800, 1000300\)\) overlaps the evaluation bank .*train.distil_seed must be <= 999500 or >= 1001000"),
+    (("train.distil_teacher=nope",), r"train.distil_teacher='nope': must be one of noisy, oracle, oracle_20, pfm"),
+    (("train.distil_teacher=3",), r"train.distil_teacher=3: must be deployed, a conf/planner/ option or a mapping"),
     (("train.distil_rounds=2", "train.distil_episodes=10", "train.distil_seed=4294967280"),
      r"train.distil_seed=4294967280: must be an integer in \[0, 4294967276\]"),
 ])
@@ -157,3 +159,19 @@ def test_the_script_distils_a_finished_run_into_a_new_folder(root, smoke, run_fo
     with pytest.raises(ConfigError, match="train.distil_rounds=4: must be 0 for agent=iac"):
         script.distil_run(iac, tmp_path / "other", [])
     assert not (tmp_path / "other").exists()  # nothing written for a refused call
+
+
+def test_a_planner_teaches_the_distillation_with_its_own_actions(smoke, tmp_path):
+    from cep.agents.planner import PotentialField
+
+    cfg = smoke("pursuers=10", *DISTIL, "train.distil_teacher=pfm")
+    assert cfg.train.teacher_planner() == PotentialField()
+    student = _model(cfg, 2, tmp_path)
+    info = distil_deployed(student, _model(cfg, 1, tmp_path), cfg, progress=tmp_path / "rounds")
+    with np.load(tmp_path / "rounds" / "round_0" / "labels.npz") as saved:  # round 0: PFM plays and labels
+        obs, labels = saved["observations"], saved["labels"]
+    assert info["rounds"] == 2 and len(obs) == len(labels) > 0
+    envs = [gym.make(cep.ENV_ID, **cfg.env_kwargs())]
+    envs[0].reset(seed=cfg.train.distil_seed)
+    first = PotentialField().action(envs[0].unwrapped.sensed)  # the first label is PFM's action at the first state
+    np.testing.assert_array_equal(labels[0], first)

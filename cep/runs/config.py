@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field, replace
-from typing import Any, List, Optional, Sequence
+from typing import Any, List, Mapping, Optional, Sequence
 
 from cep.agents.policies import SR2L_MODES
 from cep.agents.sac_settings import SACConfig, check_net_arch
@@ -29,7 +29,7 @@ from cep.runs.limits import (SEED_MAX, MEMORY_FRACTION, MAX_ENVS, MAX_EVAL_BATCH
                               MAX_STATE_SCALE, MIN_K_S, MAX_REWARD_TERM, MAX_TORCH_THREADS, MAX_EVADER_STEP,
                               machine_memory, check_device)
 from cep.runs.config_error import ConfigError, config_keys
-from cep.runs.groups import build_planner, default_planner
+from cep.runs.groups import build_planner, default_planner, group_option
 from cep.runs.banks import (BANK_SIZE, EVALUATION_BANKS, JUDGED_EPISODES, Bank, named_bank, require_apart,
                             training_bank)
 from cep.sim import checks
@@ -217,10 +217,24 @@ class TrainConfig:
     # the fit's loss (cep.runs.distil.action_loss): mse | direction (the unit directions' and the speeds' errors)
     distil_loss: str = "mse"
     distil_seed: int = named_bank("distillation")  # the distillation's seed bank (cep.runs.banks)
+    # the distillation's teacher: deployed (the run's deployed policy) | a planner: a conf/planner/ option or a mapping
+    # with its _target_ (e.g. the oracle, which plans on the true simulator: privileged, while the actor it teaches
+    # plays from what it senses)
+    distil_teacher: Any = "deployed"
     # fine-tuning (beyond the paper): a trained run folder (or its model.zip) whose networks, their optimisers and
     # entropy coefficient start a fresh run (its replay buffer does not; read when the run starts, not on resume or
     # evaluation); its observation and nets must be this run's. null: fresh networks
     init_from: Optional[str] = None
+
+    def teacher_planner(self):
+        """The planner ``distil_teacher`` names (a ConfigError naming the key where it builds none)."""
+        spec = self.distil_teacher
+        if isinstance(spec, str):
+            with config_keys(rename={"planner": "train.distil_teacher"}):
+                spec = group_option("planner", spec)
+        checks.require(isinstance(spec, Mapping), "train.distil_teacher", spec,
+                       "must be deployed, a conf/planner/ option or a mapping with a _target_")
+        return build_planner(spec, "train.distil_teacher")
 
     def check(self) -> None:
         checks.integer("train.episodes", self.episodes, low=1, high=MAX_EPISODES)
@@ -240,6 +254,8 @@ class TrainConfig:
         checks.integer("train.distil_epochs", self.distil_epochs, low=1, high=MAX_DISTIL_EPOCHS)
         checks.number("train.distil_lr", self.distil_lr, low=0.0, high=1.0, low_open=True)
         checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
+        if self.distil_teacher != "deployed":
+            self.teacher_planner()
         checks.require(self.init_from is None or isinstance(self.init_from, str), "train.init_from", self.init_from,
                        "must be a run folder or a model .zip file")
         checks.integer("train.distil_seed", self.distil_seed, low=0,

@@ -2,10 +2,11 @@
 
 SR2L deployed (the actor's action, the planner's where the comparator prefers it) escapes at least as often as PFM in
 every Table 1 cell; its actor alone does not (docs/results/actor-alone.md). After SAC training the run's deployed policy
-becomes a fixed teacher (a frozen copy of the trained model). Round 0 plays the teacher, each later round the actor
-alone (deterministic), and every visited state is labelled with the teacher's action there, so the labels cover the
-states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's deterministic action
-tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`; Adam,
+becomes a fixed teacher (a frozen copy of the trained model), or a planner does (``train.distil_teacher``: the oracle,
+say, which sees the true simulator while the actor it teaches sees what the evader senses). Round 0 plays the teacher,
+each later round the actor alone (deterministic), and every visited state is labelled with the teacher's action there,
+so the labels cover the states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's
+deterministic action tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`; Adam,
 ``train.distil_epochs`` passes in batches of ``agent.sac.batch_size``). The episodes play the training cells
 (``train.cells``) on a seed bank of their own (``train.distil_seed + k``), each episode's cell drawn with the run's
 seed. Only the actor's mean changes: its log-std, the critics, the scaffold and the replay buffer stay as trained.
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cep.agents.policies import DeployedSR2L, deterministic_actions
+from cep.agents.policies import DeployedSR2L, PlannerPolicy, deterministic_actions
 from cep.runs.config import TrainRun
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.paper import cells_env_kwargs
@@ -38,7 +39,7 @@ class Labeller:
     #: batches follow that order, so the distillation fixes it rather than take eval.batch
     batch = 64
 
-    def __init__(self, teacher: DeployedSR2L, student, play_teacher: bool):
+    def __init__(self, teacher, student, play_teacher: bool):
         self.teacher, self.student, self.play_teacher = teacher, student, play_teacher
         self.observations: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
@@ -85,6 +86,8 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     import torch
 
     start, train = time.perf_counter(), cfg.train
+    teacher_policy = DeployedSR2L(teacher) if train.distil_teacher == "deployed" else PlannerPolicy(
+        train.teacher_planner())
     actor, policy = student.policy.actor, student.policy
     cells = cells_env_kwargs(cfg, train.cells)
     draw = np.random.default_rng(cfg.seed)  # each episode's cell
@@ -102,7 +105,7 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
 
     for round_ in range(len(rounds), train.distil_rounds):
         round_start = time.perf_counter()
-        labeller = Labeller(DeployedSR2L(teacher), student, play_teacher=round_ == 0)
+        labeller = Labeller(teacher_policy, student, play_teacher=round_ == 0)
         drawn = draw.integers(0, len(cells), train.distil_episodes)
         for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
             n = int((drawn == c).sum())

@@ -7,22 +7,26 @@ results/benchmark/.
     python scripts/studies/benchmark.py --report-only
 
 Rows: PFM and the heading search (deployable planners); the oracle at its budgets (read from results/oracle/, never
-played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and
-IAC trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that
-learn beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the
-same seed), ``jump_start`` and ``mixture``. A learned row plays its actor alone unless it says deployed. A run is
-found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the reproduction's
-folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell)
-is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the moment they are
-played, so a re-run plays only what that file lacks. Each learned row is paired with the best deployable planner of
-its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap between
-that planner and the oracle's largest budget it closes.
+played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and IAC
+trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
+beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
+seed), ``jump_start`` and ``mixture``; and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
+budget 20 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what
+it senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
+then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
+study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
+outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
+file lacks. Each learned row is paired with the best deployable planner of its column and cell on the same episodes
+(McNemar's exact test, p < 0.05), and scored by the share of the gap between that planner and the oracle's largest
+budget it closes.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -47,10 +51,15 @@ LEARNED = {
     "finetune": ("finetune", "actor"),
     "jump_start": ("jump_start", "actor"),
     "mixture": ("mixture", "actor"),
+    "oracle_distil": ("oracle_distil", "actor"),
 }
 #: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
            "mixture": "study/mixture"}
+#: oracle_distil: the actor_alone run of its seed distilled again (scripts/distil.py), DAgger labelled by the oracle
+#: at budget 20 on the ten V' = 1 cells against the interceptors, 3 rounds of 200 episodes
+ORACLE_DISTIL = ["train.distil_teacher=oracle_20", "train.distil_rounds=3", "train.distil_episodes=200",
+                 "train.cells=table1_v1", "pursuit=intercept"]
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
@@ -92,6 +101,13 @@ def trainings(args) -> list[Step]:
                 "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
                 "train.progress_bar=false", f"hydra.run.dir={folder}")
             steps.append(Step(f"train_{name}_{seed}", command, after))
+        folder = find_run(args, "oracle_distil", seed)
+        if "oracle_distil" in args.rows and not (folder / "model.zip").is_file():
+            base = find_run(args, "actor_alone", seed)
+            after = () if base.parent != args.work / "runs" else (f"train_actor_alone_{seed}",)
+            shutil.rmtree(folder, ignore_errors=True)  # scripts/distil.py writes a new folder: an unfinished one again
+            steps.append(Step(f"distil_oracle_{seed}", [sys.executable, str(ROOT / "scripts" / "distil.py"), str(base),
+                                                        str(folder), *ORACLE_DISTIL], after))
     return steps
 
 

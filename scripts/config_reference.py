@@ -21,6 +21,7 @@ from pathlib import Path
 from cep.agents.sac_settings import SACConfig
 from cep.agents.sr2l import Scaffold
 from cep.runs import config
+from cep.runs.pursuers_config import PursuerLearning, PursuersRun
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGE = ROOT / "docs" / "configuration.md"
@@ -28,9 +29,9 @@ PAGE = ROOT / "docs" / "configuration.md"
 SECTIONS = [("", config.Config), ("arena.", config.ArenaConfig), ("env.", config.EnvConfig),
             ("agent.", config.AgentConfig), ("agent.sac.", SACConfig), ("agent.scaffold.", Scaffold),
             ("train.", config.TrainConfig), ("eval.", config.EvalConfig), ("deploy.", config.DeployConfig),
-            ("learn.", config.PursuerLearning)]
+            ("learn.", PursuerLearning)]
 COMMANDS = {"python -m cep.train": config.TrainRun, "python -m cep.evaluate": config.EvaluateRun,
-            "python -m cep.train_pursuers": config.PursuersRun}
+            "python -m cep.train_pursuers": PursuersRun}
 
 
 def field_comments(cls) -> dict[str, str]:

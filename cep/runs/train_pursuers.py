@@ -19,7 +19,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from cep.runs.command_line import hydra_entry
-from cep.runs.config import PursuersRun
+from cep.runs.pursuers_config import PursuersRun
 from cep.runs.start_up import check_environment
 from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.evaluate import describe, evaluate_policy

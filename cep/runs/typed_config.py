@@ -10,7 +10,8 @@ import typing
 from dataclasses import fields, is_dataclass
 from typing import Any
 
-from cep.runs.config import Config, ConfigError, EvaluateRun, PursuersRun, TrainRun
+from cep.runs.config import Config, ConfigError, EvaluateRun, TrainRun
+from cep.runs.pursuers_config import PursuersRun
 
 
 def register_configs() -> None:

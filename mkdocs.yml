@@ -43,6 +43,8 @@ nav:
       - Planners as scaffolds: results/planners.md
       - Harder pursuers: results/pursuers.md
       - The oracle's ceiling: results/oracle.md
+      - The strongest evader: results/benchmark.md
+      - Pursuers that learn back: results/learn-back.md
       - Tuning-bank studies: results/tuning.md
       - Long horizon: results/long-horizon.md
       - Ablations: results/ablations.md

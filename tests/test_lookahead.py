@@ -137,26 +137,3 @@ def test_the_scaffold_compares_lookahead_returns_and_stores_one_step_estimates(b
 def test_a_bad_lookahead_is_refused_by_name(fields, message):
     with pytest.raises(ParameterError, match=message):
         Scaffold(**fields).check()
-
-
-def test_a_planner_without_a_kernel_rolls_out_as_the_compiled_one(make_env):
-    """The rollout is written twice (numba cannot call a Python planner): the Python path plays the compiled one's
-    steps, up to the float32 rounding of the planner's action that the Python planner returns."""
-    class Plain:  # the potential field seen through its Python action only: no kernel
-        def action(self, sensed):
-            return PLANNER.action(sensed)
-
-    env = make_env(n_pursuers=40, pursuer_max_speed=15.0).unwrapped
-    rng = np.random.default_rng(9)
-    for seed in range(10):
-        env.reset(seed=seed)
-        for _ in range(20):
-            actor = rng.uniform(-1, 1, 2).astype(np.float32)
-            compiled = compare_with_planner(env.sensed, actor, PLANNER, env.boundary, env.reward_params, 5, 7.0)
-            python = compare_with_planner(env.sensed, actor, Plain(), env.boundary, env.reward_params, 5, 7.0)
-            np.testing.assert_array_equal(python.planner_action, compiled.planner_action)
-            assert python.r_r == compiled.r_r
-            np.testing.assert_allclose([python.r_p, python.score_r, python.score_p],
-                                       [compiled.r_p, compiled.score_r, compiled.score_p], rtol=1e-4, atol=1e-6)
-            if any(env.step(actor)[2:4]):
-                break

@@ -173,7 +173,7 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
 
     from cep.runs.groups import CONF_DIR, group_options
 
-    assert set(group_options("pursuit")) == {*STRATEGIES, "learned"}
+    assert set(group_options("pursuit")) == {*STRATEGIES, "learned", "strongest"}  # the last two: learned pursuers
     for name, cls in STRATEGIES.items():
         target = OmegaConf.load(CONF_DIR / "pursuit" / f"{name}.yaml")["_target_"]
         assert target == f"{cls.__module__}.{cls.__name__}"
@@ -182,7 +182,7 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
     import pursuit
 
     assert sorted(pursuit.STRATEGIES) == group_options("pursuit")
-    assert set(oracle.STRATEGIES) == set(STRATEGIES)
+    assert set(oracle.STRATEGIES) == set(group_options("pursuit")) - {"learned"}
 
 
 def test_a_mixture_plays_one_member_per_episode_fixed_by_the_seed_and_commands_as_it():
@@ -206,3 +206,15 @@ def test_a_mixture_plays_one_member_per_episode_fixed_by_the_seed_and_commands_a
     members = "paper, intercept, guard, converge"
     with pytest.raises(ParameterError, match=rf"pursuit.strategies='noone': must be one of {members}$"):
         Mixture(strategies=("paper", "noone"))
+
+
+def test_the_strongest_learned_pursuers_are_a_strategy_by_name(compose):
+    from cep.agents.learned_pursuit import LearnedPursuit
+    from cep.sim.env import ConfinementEscapeEnv
+
+    env = ConfinementEscapeEnv(**compose("pursuit=strongest", "pursuers=10").env_kwargs())
+    assert isinstance(env.pursuit, LearnedPursuit) and env.pursuit.name == "strongest"
+    env.reset(seed=0)
+    before = env.pursuer_positions.copy()
+    env.step(PotentialField().action(env.sensed))
+    assert not np.array_equal(env.pursuer_positions, before)  # the policy moves them

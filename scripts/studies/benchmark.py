@@ -266,11 +266,12 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
             for seed in seeds:
                 pcts = [e["escape_pct"] for e in mine if e["seed"] == seed]
                 means.append(f"{sum(pcts) / len(pcts):.1f}")
-            table.append([strategy, row, len({e['cell'] for e in mine}), " / ".join(means),
-                          f"{counts['above']}-{counts['tied']}-{counts['below']}"])
+            versus = f"{counts['above']}-{counts['tied']}-{counts['below']}" if sum(counts.values()) else "best"
+            table.append([strategy, row, len({e['cell'] for e in mine}),
+                          " / ".join("-" if s is None else str(s) for s in seeds), " / ".join(means), versus])
     lines += ["## Every column", "", "Mean escape % over the cells played, per seed; cells strictly above / tied / "
-              "strictly below the best planner, summed over seeds.", "",
-              *markdown_table(["pursuit", "row", "cells", "escape % per seed", "vs best planner"], table)]
+              "strictly below the best planner, summed over seeds (*best*: the row is that planner).", "",
+              *markdown_table(["pursuit", "row", "cells", "seeds", "escape % per seed", "vs best planner"], table)]
     return "\n".join(lines) + "\n"
 
 

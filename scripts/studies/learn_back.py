@@ -154,8 +154,9 @@ def report(args, outcomes: dict) -> dict:
         source = pursuers_run(args, int(seed), int(name[1:]))
         strongest = args.out / "strongest"
         strongest.mkdir(parents=True, exist_ok=True)
-        for file in ("model.zip", "config.yaml"):
-            shutil.copyfile(source / file, strongest / file)
+        shutil.copyfile(source / "model.zip", strongest / "model.zip")
+        # the run's config, its paths relative to the repository (no machine's paths in results/)
+        (strongest / "config.yaml").write_text((source / "config.yaml").read_text().replace(f"{ROOT}/", ""))
     args.out.mkdir(parents=True, exist_ok=True)
     write_json(summary, args.out / "learn_back.json")
     heads = ["seed", "evader", "intercept", *(f"pursuers {g}" for g in range(1, args.generations + 1))]

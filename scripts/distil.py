@@ -14,18 +14,18 @@ import argparse
 import json
 import shutil
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 from cep.runs.config import ConfigError
-from cep.runs.groups import group_option
+from cep.sim.checks import ParameterError
 from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.distil import distil_deployed
 from cep.runs.train import BEFORE_DISTIL
+from cep.runs.typed_config import with_overrides
 
-KEYS = {"train.distil_rounds": int, "train.distil_episodes": int, "train.distil_epochs": int,
-        "train.distil_lr": float, "train.distil_seed": int, "train.distil_loss": str, "train.distil_teacher": str,
-        "train.cells": str, "pursuit": str}
+#: what a distillation of a finished run may change
+KEYS = ("train.distil_rounds", "train.distil_episodes", "train.distil_epochs", "train.distil_lr", "train.distil_seed",
+        "train.distil_loss", "train.distil_teacher", "train.cells", "pursuit")
 
 
 def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
@@ -33,19 +33,9 @@ def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
     from cep.agents.policies import model_path, saved_agent
 
     cfg = load_run_config(run)
-    values = {}
-    for item in overrides:
-        key, sep, text = item.partition("=")
-        if not sep or key not in KEYS:
-            raise ConfigError("overrides", item, f"must be KEY=VALUE with KEY one of {', '.join(KEYS)}")
-        try:
-            values[key.split(".")[-1]] = KEYS[key](text)
-        except ValueError:
-            raise ConfigError(key, text, f"must be {'an integer' if KEYS[key] is int else 'a number'}") from None
-    pursuit = values.pop("pursuit", None)  # the distillation's pursuers: a conf/pursuit/ option (the run's own)
-    if pursuit is not None:
-        cfg = replace(cfg, pursuit=group_option("pursuit", pursuit))
-    cfg = replace(cfg, train=replace(cfg.train, **{"distil_rounds": 4, **values})).check()
+    if "train.distil_rounds" not in (item.partition("=")[0] for item in overrides):
+        overrides = ["train.distil_rounds=4", *overrides]  # the run trained without one: the study's default
+    cfg = with_overrides(cfg, overrides, KEYS)
     zip_path = model_path(run)
     if saved_agent(zip_path) != "sr2l":
         raise ConfigError("run", str(run), "holds an IAC model: the distillation copies SR2L's deployed policy")
@@ -72,7 +62,7 @@ def main(argv=None) -> None:
     torch.set_num_threads(1)
     try:
         info = distil_run(args.run, args.out, args.overrides)
-    except (ConfigError, FileNotFoundError) as err:
+    except (ParameterError, FileNotFoundError) as err:  # a ConfigError, or a group's option that is not there
         sys.exit(f"cep: {err}")
     print(json.dumps({k: v for k, v in info.items() if k != "per_round"}))
 

@@ -8,9 +8,10 @@ from __future__ import annotations
 import re
 import typing
 from dataclasses import fields, is_dataclass
-from typing import Any
+from typing import Any, Collection, Sequence
 
 from cep.runs.config import Config, ConfigError, EvaluateRun, TrainRun
+from cep.runs.groups import group_option, group_options
 from cep.runs.pursuers_config import PursuersRun
 
 
@@ -74,6 +75,25 @@ def to_config(cfg, schema: type = None) -> Config:
     except OmegaConfBaseException as err:
         raise _omegaconf_error(err) from None
     return typed.check()
+
+
+def with_overrides(cfg: Config, overrides: Sequence[str], allowed: Collection[str]) -> Config:
+    """``cfg`` with ``KEY=VALUE`` overrides of the dotted keys ``allowed``, typed and checked as a command line's are:
+    a config group's key (``pursuit``) takes one of its options' names. Raises ConfigError naming the key."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import OmegaConfBaseException
+
+    node = OmegaConf.structured(cfg)
+    for item in overrides:
+        key, sep, text = item.partition("=")
+        if not sep or key not in allowed:
+            raise ConfigError("overrides", item, f"must be KEY=VALUE with KEY one of {', '.join(allowed)}")
+        value = group_option(key, text) if group_options(key) else text
+        try:
+            OmegaConf.update(node, key, value, merge=False)
+        except OmegaConfBaseException as err:
+            raise _omegaconf_error(err) from None
+    return to_config(node)
 
 
 def _omegaconf_error(err) -> ConfigError:

@@ -10,7 +10,7 @@ several seeds, then the reward-per-episode band figure and the episodes each nee
         agent.sac.gamma=0.95 train.capture_penalty=horizon train.cells=table1   # the long-horizon formulation
 
 Runs go through Hydra multiruns of ``cep.train`` with the actor alone evaluated every 5 episodes on 100 seeds
-(:data:`cep.analysis.convergence.DURING_TRAINING`) into ``<out>/<agent>/seed<k>``; re-running skips finished
+(:data:`cep.runs.paper.DURING_TRAINING`) into ``<out>/<agent>/seed<k>``; re-running skips finished
 runs and resumes interrupted ones. Writes ``<out>/convergence.json`` and ``fig5_*.png``.
 """
 
@@ -22,7 +22,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from cep.analysis.convergence import DURING_TRAINING, convergence_summary, runs_in
+from cep.analysis.convergence import convergence_summary, runs_in
+from cep.runs.paper import DURING_TRAINING
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -36,7 +36,8 @@ from pathlib import Path
 from typing import Callable
 
 from cep.agents.policies import load_policy
-from cep.analysis.convergence import DURING_TRAINING, convergence_summary
+from cep.analysis.convergence import convergence_summary
+from cep.runs.paper import DURING_TRAINING
 from cep.analysis.figures import episode_figures, monte_carlo_figure
 from cep.analysis.report import (add_paired, collect_cells, collect_results, default_cell_table, generalisation_table,
                                  headline, headline_table, paired_by_seed, read_table1, table1_rows, verdict_counts,

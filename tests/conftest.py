@@ -28,6 +28,22 @@ def root() -> Path:
     return ROOT
 
 
+@pytest.fixture(scope="session")
+def study(root):
+    """A script of scripts/studies/ as a module, loaded from its file (the studies import only cep); registered in
+    sys.modules, so that its functions pickle into the study's worker processes."""
+    import importlib.util
+    import sys
+
+    def load(name: str):
+        spec = importlib.util.spec_from_file_location(f"study_{name}", root / "scripts" / "studies" / f"{name}.py")
+        module = sys.modules[spec.name] = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+
+    return load
+
+
 @pytest.fixture
 def make_env():
     """``make_env(**kwargs)``: the registered env (with its wrappers); ``.unwrapped`` reaches the simulator."""

@@ -153,7 +153,7 @@ def test_the_script_distils_a_finished_run_into_a_new_folder(root, smoke, run_fo
         script.distil_run(run, tmp_path / "out", [])
     with pytest.raises(ConfigError, match="overrides='train.episodes=3': must be KEY=VALUE"):
         script.distil_run(run, tmp_path / "other", ["train.episodes=3"])
-    with pytest.raises(ConfigError, match="train.distil_lr='x': Value 'x' of type 'str' could not be converted to Float"):
+    with pytest.raises(ConfigError, match="train.distil_lr='x': Value 'x' of type 'str' could not be converted"):
         script.distil_run(run, tmp_path / "other", ["train.distil_lr=x"])
     with pytest.raises(SystemExit, match="cep: pursuit='nope': must be one of"):
         script.main([str(run), str(tmp_path / "other"), "pursuit=nope"])

@@ -1,7 +1,6 @@
 """Pursuit strategies on constructed states (commands computed by hand), their contract, and the env's use of them."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -165,10 +164,8 @@ def test_a_bad_strategy_is_refused_by_name(compose):
     assert "pursuit" not in compose("pursuit=paper").env_kwargs()  # the paper's: the env's default
 
 
-def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class():
+def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(study):
     """conf/pursuit/ is the registry: the env's names and the studies' lists are its options."""
-    import sys
-
     from omegaconf import OmegaConf
 
     from cep.runs.groups import CONF_DIR, group_options
@@ -177,9 +174,7 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
     for name, cls in STRATEGIES.items():
         target = OmegaConf.load(CONF_DIR / "pursuit" / f"{name}.yaml")["_target_"]
         assert target == f"{cls.__module__}.{cls.__name__}"
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts" / "studies"))
-    import oracle
-    import pursuit
+    oracle, pursuit = study("oracle"), study("pursuit")
 
     assert sorted(pursuit.STRATEGIES) == group_options("pursuit")
     assert set(oracle.STRATEGIES) == set(group_options("pursuit")) - {"learned"}

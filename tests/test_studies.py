@@ -1,14 +1,14 @@
-"""The studies' shared steps (scripts/studies/study_steps.py): what a re-run skips, and how partial results read."""
+"""The studies' runner (cep.runs.studies) and report helpers (cep.analysis.studies): what a re-run skips, how
+partial results read; and the study scripts that use them."""
 
 import json
-import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts" / "studies"))
-
-from study_steps import CELLS, Plan, cell_folder, mean_escape, per_seed, verdict_counts  # noqa: E402
+from cep.analysis.studies import mean_escape, per_seed, verdict_counts
+from cep.runs.records import bits, unbits
+from cep.runs.studies import CELLS, Plan, cell_folder
 
 
 def write_evaluation(folder: Path, cell: tuple, episodes: int, bank: str = "test") -> None:
@@ -55,10 +55,10 @@ def test_verdicts_are_counted_per_kind():
     assert verdict_counts(rows, "pfm") == {"above": 2, "tied": 1, "below": 0}
 
 
-def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_path):
+def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_path, study):
     from types import SimpleNamespace
 
-    import pursuit
+    pursuit = study("pursuit")
 
     def trained(strategy_seeds=None):
         args = SimpleNamespace(seeds=[0, 1, 2], strategies=["paper", "intercept"], reuse=None, work=tmp_path,
@@ -70,8 +70,8 @@ def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_p
                                               ("sr2l_actor", 2)]
 
 
-def test_the_deviations_study_trains_one_value_apart_and_skips_what_results_already_hold(tmp_path):
-    import deviations
+def test_the_deviations_study_trains_one_value_apart_and_skips_what_results_already_hold(tmp_path, study):
+    deviations = study("deviations")
 
     args = deviations.argument_parser().parse_args(["--rows", "3", "7", "--seeds", "0", "1",
                                                     "--work", str(tmp_path / "w"), "--out", str(tmp_path / "out")])
@@ -90,8 +90,8 @@ def test_the_deviations_study_trains_one_value_apart_and_skips_what_results_alre
     assert not any(n.startswith("row7") for n in names)
 
 
-def test_the_oracle_study_plays_each_chunk_once_and_pairs_the_oracle_with_the_best_planner(tmp_path, capsys):
-    import oracle
+def test_the_oracle_study_plays_each_chunk_once_and_pairs_the_oracle_with_the_best_planner(tmp_path, study, capsys):
+    oracle = study("oracle")
 
     argv = ["--rows", "pfm", "oracle_20", "--strategies", "intercept", "--cells", "10", "--episodes", "3",
             "--chunk", "2", "--jobs", "1", "--out", str(tmp_path)]
@@ -109,11 +109,12 @@ def test_the_oracle_study_plays_each_chunk_once_and_pairs_the_oracle_with_the_be
     assert (tmp_path / "episodes.csv").read_text().splitlines() == rows
 
 
-def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_and_plays_it_once(tmp_path, capsys):
-    import benchmark
+def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_and_plays_it_once(tmp_path, study,
+                                                                                               capsys):
+    benchmark = study("benchmark")
 
     flags = [True, False, False, True, True, False, False, False, True]
-    assert benchmark.unbits(benchmark.bits(flags), len(flags)) == flags and benchmark.bits(flags) == "1901"
+    assert unbits(bits(flags), len(flags)) == flags and bits(flags) == "1901"
     argv = ["--rows", "pfm", "actor_alone", "--strategies", "intercept", "--cells", "10", "--episodes", "3",
             "--seeds", "0", "--no-train", "--jobs", "1", "--work", str(tmp_path / "work"), "--out", str(tmp_path)]
     benchmark.main(argv)  # actor_alone's seed 0: the committed run (results/paper/models/)
@@ -123,7 +124,7 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     found = json.loads((tmp_path / "benchmark.json").read_text())
     learned = next(c for c in found["cells"] if c["row"] == "actor_alone")
     planner = next(c for c in found["cells"] if c["row"] == "pfm")
-    mine = benchmark.unbits(outcomes["actor_alone/0/intercept/V1.0_R1.0_m10"]["escaped"], 3)
+    mine = unbits(outcomes["actor_alone/0/intercept/V1.0_R1.0_m10"]["escaped"], 3)
     assert learned["escape_pct"] == round(100 * sum(mine) / 3, 2) and learned["best_planner"] == "pfm"
     assert learned["verdict"] in ("above", "tied", "below") and "verdict" not in planner
     assert found["runs"]["actor_alone"]["0"] == "results/paper/models/actor_alone_seed0"

@@ -12,9 +12,6 @@ from cep.analysis.plots import band_plot
 from cep.analysis.report import convergence_episode, first_episode_reaching
 from cep.runs.records import read_rows
 
-#: the convergence study's evaluations during training: the actor alone every 5 episodes on the first 100 seeds of
-#: the evaluation bank (cep.train overrides; they change nothing the run learns)
-DURING_TRAINING = ("train.eval_every=5", "train.eval_episodes=100")
 
 
 def runs_in(out: Path, agents: list[str]) -> dict[str, list[Path]]:

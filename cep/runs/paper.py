@@ -11,6 +11,9 @@ REFERENCE = Path(__file__).resolve().parents[1] / "reference"
 Cell = tuple[float, float, int]
 #: the paper's default cell (V', R', m): where Figs. 3-5 and the convergence study play
 DEFAULT_CELL: Cell = (1.5, 1.5, 30)
+#: the convergence study's evaluations during training: the actor alone every 5 episodes on the first 100 seeds of
+#: the evaluation bank (cep.train overrides; they change nothing the run learns)
+DURING_TRAINING = ("train.eval_every=5", "train.eval_episodes=100")
 
 
 def paper_table1() -> dict[Cell, dict]:

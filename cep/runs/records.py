@@ -162,3 +162,14 @@ def code_version(checkout: str | Path, paths: Sequence[str] = ("cep", "conf", "s
 
     head = git("rev-parse", "HEAD")
     return (head or "unknown") + ("+changes" if head and git("status", "--porcelain", "--", *paths) else "")
+
+
+def bits(flags) -> str:
+    """Booleans as a hex string, episode k at bit k (little-endian), the outcomes' compact record."""
+    return sum(1 << k for k, flag in enumerate(flags) if flag).to_bytes((len(flags) + 7) // 8, "little").hex()
+
+
+def unbits(text: str, n: int) -> list[bool]:
+    """The ``n`` booleans of :func:`bits`."""
+    value = int.from_bytes(bytes.fromhex(text), "little")
+    return [bool(value >> k & 1) for k in range(n)]

@@ -11,7 +11,8 @@
 3. With ``--baseline``: the scaffold's cost of this checkout against another's (e.g. a worktree of an earlier
    commit, with its own ``.venv`` if it has one), the two measured in alternating processes (ABBA) on the same states,
    ``--rounds`` of each; the ratio: the median over rounds of this / baseline within the round (also given: the ratios
-   of the medians and of the minima); the target: this checkout's scaffold within 10% of the baseline's.
+   of the medians and of the minima); the target: this checkout's scaffold within 10% of the baseline's. The env
+   step of the same loops is compared the same way (``env_step_this_over_baseline``).
 """
 
 from __future__ import annotations
@@ -30,8 +31,6 @@ import numpy as np
 import torch
 
 from bench_output import emit
-
-from cep.runs.scheduler import machine
 
 from cep.runs.config import TrainRun
 from cep.runs.records import code_version
@@ -106,6 +105,9 @@ def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict
             "this_over_baseline_of_minima": round(fastest["this"] / fastest["baseline"], 3),
             "target": "<= 1.1", "met": paired <= 1.1,
             "same_takeovers": found["this"][0]["takeover_rate"] == found["baseline"][0]["takeover_rate"],
+            # the env step the scaffold rides on (SAC's DummyVecEnv + Monitor step), timed in the same loops
+            "env_step_this_over_baseline": round(statistics.median(
+                a["env_step_us"] / b["env_step_us"] for a, b in zip(found["this"], found["baseline"])), 3),
             "rounds_measured": found}
 
 
@@ -124,6 +126,8 @@ def main() -> None:
     if args.scaffold_only:
         print(json.dumps(scaffold_vs_step(args.steps, args.seed)))
         return
+    from cep.runs.scheduler import machine  # here: a --baseline checkout's scaffold-only run may predate it
+
     report = {"machine": machine(),
               "scaffold": scaffold_vs_step(args.steps, args.seed),
               "training": [training_throughput(a, args.train_steps, args.seed) for a in ("iac", "sr2l")]}

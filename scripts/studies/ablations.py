@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 from cep.agents.policies import SR2L_MODES
 from cep.analysis.report import ablation_rows, ablation_table, collect_results
+from cep.runs.scheduler import run_command
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -30,8 +30,7 @@ def sweep(args, experiments: list[str] | None) -> None:
            "agent=sr2l", *choice, "seed=" + ",".join(map(str, args.seeds)), f"train.episodes={args.episodes}",
            f"eval.episodes={args.eval_episodes}", f"eval.policy={args.policy}", "train.progress_bar=false",
            "train.checkpoint_every=0", f"hydra.sweep.dir={args.out}", f"hydra.sweep.subdir={subdir}/seed${{seed}}"]
-    print("+", " ".join(cmd), flush=True)
-    subprocess.run(cmd, cwd=ROOT, check=True)
+    run_command(cmd, ROOT)
 
 
 def main(argv=None) -> None:

@@ -31,15 +31,17 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder, cep, run
-
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
-from cep.runs.records import code_version, write_json
-from cep.runs.scheduler import Step, in_processes, run_steps
+from cep.runs.paper import DEFAULT_CELL
+from cep.runs.records import bits, code_version, unbits, write_json
+from cep.runs.scheduler import Step, command, in_processes, run_steps
+from cep.runs.studies import CELLS, cell_folder, runner
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
 
 #: the rows: (what plays, its planner option or its run's name, the mode of a run's policy)
 PLANNERS = {"pfm": "pfm", "search": "search"}
@@ -97,10 +99,10 @@ def trainings(args) -> list[Step]:
                 extra, after = [f"train.init_from={base}"], () if base.parent != args.work / "runs" else (
                     f"train_actor_alone_{seed}",)
             resume = (folder / "checkpoints").is_dir()
-            command = cep("cep.train", f"resume={folder}") if resume else cep(
+            train = command("cep.train", f"resume={folder}") if resume else command(
                 "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
                 "train.progress_bar=false", f"hydra.run.dir={folder}")
-            steps.append(Step(f"train_{name}_{seed}", command, after))
+            steps.append(Step(f"train_{name}_{seed}", train, after))
         folder = find_run(args, "oracle_distil", seed)
         if "oracle_distil" in args.rows and not (folder / "model.zip").is_file():
             base = find_run(args, "actor_alone", seed)
@@ -142,16 +144,6 @@ def play(args, row: str, seed: int | None, strategy: str, cell: tuple, code: str
         "episodes": len(episodes), "escaped": bits([e.escaped for e in episodes]),
         "captured": bits([e.captured for e in episodes]), "seconds": round(time.perf_counter() - start, 1),
         "code": code}
-
-
-def bits(flags) -> str:
-    """Booleans as a hex string, episode k at bit k (little-endian), the outcomes' compact record."""
-    return sum(1 << k for k, flag in enumerate(flags) if flag).to_bytes((len(flags) + 7) // 8, "little").hex()
-
-
-def unbits(text: str, n: int) -> list[bool]:
-    value = int.from_bytes(bytes.fromhex(text), "little")
-    return [bool(value >> k & 1) for k in range(n)]
 
 
 def seeds_of(args, row: str) -> list[int | None]:
@@ -297,7 +289,7 @@ def main(argv=None) -> None:
     outcomes = json.loads(path.read_text()) if path.is_file() else {}
     if not args.report_only:
         if not args.no_train:
-            run_steps(trainings(args), args.jobs, run)
+            run_steps(trainings(args), args.jobs, runner(ROOT))
         todo = to_play(args, outcomes)
         print(f"{len(todo)} (row, seed, strategy, cell) to play", flush=True)
         code = code_version(ROOT)

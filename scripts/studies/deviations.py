@@ -18,10 +18,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from study_steps import CELLS, Plan, cell_name, mean_escape, rows_of, run_study, study_arguments, verdict_counts
-
 from cep.analysis.report import add_paired, markdown_table
+from cep.analysis.studies import cell_name, mean_escape, rows_of, verdict_counts
 from cep.runs.records import write_json
+from cep.runs.studies import CELLS, Plan, run_study, study_arguments
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
 
 #: docs/deviations.md's rows: number -> (what, the overrides that restore the paper, agent: sr2l trains, planner
 #: plays alone)
@@ -150,7 +152,7 @@ def report(args) -> None:
 
 
 def argument_parser():
-    parser = study_arguments(__doc__, "deviations", "deviations",
+    parser = study_arguments(__doc__, ROOT, "deviations", "deviations",
                              "the reproduction's work folder: its default SR2L runs (runs/sr2l_seed<s>)")
     parser.add_argument("--rows", type=int, nargs="+", default=list(DEVIATIONS), choices=list(DEVIATIONS),
                         help="the rows of docs/deviations.md to measure")
@@ -158,7 +160,7 @@ def argument_parser():
 
 
 def main(argv=None) -> None:
-    run_study(argument_parser().parse_args(argv), plan, report, "deviations.md")
+    run_study(argument_parser().parse_args(argv), ROOT, plan, report, "deviations.md")
 
 
 if __name__ == "__main__":

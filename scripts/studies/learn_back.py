@@ -25,13 +25,15 @@ import json
 import shutil
 from pathlib import Path
 
-from benchmark import bits, unbits
-from study_steps import ROOT, cep, run
-
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
-from cep.runs.records import code_version, write_json
+from cep.runs.records import bits, code_version, unbits, write_json
+from cep.runs.scheduler import command
+from cep.runs.studies import runner
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
+run = runner(ROOT)
 
 CELL = ["pursuers=50", "ratios=v1_r1"]
 
@@ -58,13 +60,13 @@ def train_generation(args, seed: int, g: int) -> None:
     pursuers, evader = pursuers_run(args, seed, g), evader_run(args, seed, g)
     if not trained(pursuers):
         shutil.rmtree(pursuers, ignore_errors=True)  # a PPO run has no checkpoints: an interrupted one starts again
-        run(cep("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
+        run(command("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
                 f"learn.timesteps={args.pursuer_timesteps}", f"seed={seed}", *CELL, f"hydra.run.dir={pursuers}"))
     if not trained(evader):
         if (evader / "checkpoints").is_dir():
-            run(cep("cep.train", f"resume={evader}"))
+            run(command("cep.train", f"resume={evader}"))
         else:
-            run(cep("cep.train", f"experiment={args.evader_experiment}", f"seed={seed}",
+            run(command("cep.train", f"experiment={args.evader_experiment}", f"seed={seed}",
                     f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=learned",
                     f"pursuit.model={pursuers}", *args.train_override, "train.progress_bar=false",
                     f"hydra.run.dir={evader}"))

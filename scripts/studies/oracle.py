@@ -19,15 +19,17 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from study_steps import CELLS, DEFAULT_CELL, ROOT, cell_folder
-
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
 from cep.runs.records import code_version, read_rows, write_json, write_rows
+from cep.runs.paper import DEFAULT_CELL
 from cep.runs.scheduler import in_processes
+from cep.runs.studies import CELLS, cell_folder
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
 
 #: the rows: planners by their conf/planner/ option and overrides; the oracle's budget is headings x horizon
 #: simulated steps a decision (a decision every ``replan`` steps)

@@ -18,11 +18,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from study_steps import (CELLS, Plan, cell_name, mean_escape, per_seed, plateau, rows_of, run_study, study_arguments,
-                         verdict_counts)
-
 from cep.analysis.report import add_paired, markdown_table
+from cep.analysis.studies import cell_name, mean_escape, per_seed, plateau, rows_of, verdict_counts
 from cep.runs.groups import group_options
+from cep.runs.studies import CELLS, Plan, run_study, study_arguments
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
 
 #: every planner of conf/planner/ that can scaffold (the oracle plans on the true simulator: agent=planner only), the
 #: default first
@@ -120,12 +121,12 @@ def _wins(verdicts: list[dict]) -> str:
 
 
 def main(argv=None) -> None:
-    parser = study_arguments(__doc__, "planners", "planners",
+    parser = study_arguments(__doc__, ROOT, "planners", "planners",
                              "the reproduction's work folder: its SR2L (pfm) and IAC runs and sweeps")
     parser.add_argument("--planners", nargs="+", default=PLANNERS)
     parser.add_argument("--settings", nargs="+", default=list(SETTINGS), choices=list(SETTINGS),
                         help="the SR2L settings trained (the report shows every setting, '-' where not run)")
-    run_study(parser.parse_args(argv), plan, report, "planners.md")
+    run_study(parser.parse_args(argv), ROOT, plan, report, "planners.md")
 
 if __name__ == "__main__":
     main()

@@ -19,13 +19,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from study_steps import (CELLS, ROOT, Plan, cell_folder, cell_name, cep, evaluated, mean_escape, rows_of, run_study,
-                         study_arguments, verdict_counts)
-
 from cep.analysis.report import add_paired, markdown_table
+from cep.analysis.studies import cell_name, mean_escape, rows_of, verdict_counts
 from cep.runs.groups import group_options
 from cep.runs.records import portable
-from cep.runs.scheduler import Step
+from cep.runs.scheduler import Step, command
+from cep.runs.studies import CELLS, Plan, cell_folder, evaluated, run_study, study_arguments
+
+ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run from it and write under it
 
 STRATEGIES = group_options("pursuit")  # the config group is the registry
 REPRODUCTION = {"sr2l": "sr2l", "sr2l_actor": "sr2l_actor", "iac": "iac"}  # evader -> its Table 1 sweep folder
@@ -75,7 +76,7 @@ def plan(args) -> Plan:
     pursuers = args.work / "pursuers"
     learned = ()
     if "learned" in args.strategies and not (pursuers / "metrics.json").is_file():
-        work.trainings.append(Step("train_pursuers", cep("cep.train_pursuers", *args.pursuer_override,
+        work.trainings.append(Step("train_pursuers", command("cep.train_pursuers", *args.pursuer_override,
                                                          f"hydra.run.dir={pursuers}")))
         learned = ("train_pursuers",)
     trained = {}
@@ -149,7 +150,7 @@ def report(args) -> dict:
 
 
 def main(argv=None) -> None:
-    parser = study_arguments(__doc__, "pursuit", "pursuers",
+    parser = study_arguments(__doc__, ROOT, "pursuit", "pursuers",
                              "the reproduction's work folder: its SR2L and IAC runs and their Table 1 sweeps")
     parser.add_argument("--strategies", nargs="+", default=STRATEGIES, choices=STRATEGIES)
     parser.add_argument("--strategy-seeds", type=int, nargs="+", default=None,
@@ -157,7 +158,7 @@ def main(argv=None) -> None:
                              "--seeds)")
     parser.add_argument("--pursuer-override", nargs="*", default=[], metavar="KEY=VALUE",
                         help="overrides for cep.train_pursuers, e.g. learn.timesteps=2000")
-    run_study(parser.parse_args(argv), plan, report, "pursuit.md")
+    run_study(parser.parse_args(argv), ROOT, plan, report, "pursuit.md")
 
 if __name__ == "__main__":
     main()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cep.agents.policies import file_version
+from cep.sim.files import file_version
 from cep.sim.geometry import ray_directions
 from cep.sim.parallel import pursuer_observation_size, pursuer_observations
 

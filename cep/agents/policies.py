@@ -16,6 +16,7 @@ import numpy as np
 from cep.agents.planner import Planner
 from cep.agents.sr2l import SR2L, Scaffold, scaffold_step
 from cep.sim.env import ConfinementEscapeEnv
+from cep.sim.files import file_version
 
 #: how a trained SR2L run acts: ``deployed`` (actor + scaffold, docs/spec.md §3) or ``actor`` (the actor alone)
 SR2L_MODES = ("deployed", "actor")
@@ -109,13 +110,6 @@ def model_path(path: str | Path) -> Path:
     if not zip_path.is_file() or zip_path.suffix != ".zip":
         raise FileNotFoundError(f"{path}: neither a run folder holding model.zip nor a model .zip file")
     return zip_path
-
-
-def file_version(path: str | Path) -> tuple[str, int, int, int]:
-    """What tells one version of a file from another, for the per-process caches of what a run folder holds (its
-    model's kind here, its config in :func:`cep.runs.run_files.load_run_config`): real path, inode, mtime, size."""
-    stat = Path(path).stat()
-    return str(Path(path).resolve()), stat.st_ino, stat.st_mtime_ns, stat.st_size
 
 
 def saved_agent(zip_path: str | Path) -> str:

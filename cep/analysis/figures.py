@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from cep.agents.policies import Policy
-from cep.runs.curve import save_figure
+from cep.runs.records import save_figure
 from cep.runs.episodes import Episode, run_episodes
 from cep.sim.env import ConfinementEscapeEnv
 from cep.sim.render import write_gif  # noqa: E402

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from cep.runs.curve import save_figure
+from cep.runs.records import save_figure
 from cep.runs.stats import moving_average
 
 

@@ -1,5 +1,4 @@
-"""The training curve of a run folder (``training_curve.png``): reward per step and outcome rates per episode;
-and the one way every figure of the package is written (:func:`save_figure`)."""
+"""The training curve of a run folder (``training_curve.png``): reward per step and outcome rates per episode."""
 
 from __future__ import annotations
 
@@ -9,6 +8,7 @@ from typing import Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from cep.runs.records import save_figure
 from cep.runs.stats import moving_average
 
 
@@ -35,11 +35,3 @@ def training_curve(rows: Sequence[dict], path: str | Path, title: str, window: i
     axes[1].set_xlabel("training episode")
     axes[1].legend(loc="center right")
     return save_figure(fig, path)
-
-
-def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
-    """Lay out and write a matplotlib figure; returns the path. The package's figures are ``matplotlib.figure.Figure``
-    objects, never pyplot's: importing or plotting with cep leaves the user's backend and open figures alone."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    return Path(path)

@@ -1,5 +1,6 @@
 """Run records on disk: csv tables of rows (episodes, evaluations) read back with their types; json files, models
-and copies written atomically; folders sealed by a manifest, so that a set of files is complete or absent."""
+and copies written atomically; the one way a figure is written; folders sealed by a manifest, so that a set of files
+is complete or absent; episode outcomes as bits; the code version that made them."""
 
 from __future__ import annotations
 
@@ -66,6 +67,14 @@ def save_model(model, path: str | Path) -> Path:
     model.save(tmp)
     os.replace(tmp, path)
     return path
+
+
+def save_figure(fig, path: str | Path, dpi: int = 110) -> Path:
+    """Lay out and write a matplotlib figure; returns the path. The package's figures are ``matplotlib.figure.Figure``
+    objects, never pyplot's: importing or plotting with cep leaves the user's backend and open figures alone."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    return Path(path)
 
 
 def copy_file(source: str | Path, path: str | Path) -> Path:

@@ -12,7 +12,7 @@ import copy
 import functools
 from pathlib import Path
 
-from cep.agents.policies import file_version
+from cep.sim.files import file_version
 from cep.runs.config import Config, ConfigError, TrainRun
 from cep.runs.groups import default_planner
 from cep.runs.typed_config import to_config

@@ -334,3 +334,17 @@ def test_one_set_of_defaults_for_the_env_the_learner_and_the_run():
     assert model.train_freq.frequency == sac.train_freq and model.ent_coef == sac.ent_coef
     assert model.policy.net_arch == sac.net_arch == [256, 256]
     assert model.scaffold == run.agent.scaffold and model.planner == PotentialField() == run.build_planner()
+
+
+def test_overrides_of_a_finished_runs_config_are_typed_and_checked_as_on_the_command_line():
+    from cep.runs.typed_config import with_overrides
+
+    keys = ("train.distil_rounds", "train.distil_lr", "pursuit")
+    cfg = with_overrides(TrainRun(), ["train.distil_rounds=2", "train.distil_lr=1e-4", "pursuit=intercept"], keys)
+    assert (cfg.train.distil_rounds, cfg.train.distil_lr) == (2, 1e-4) and isinstance(cfg.train.distil_lr, float)
+    assert cfg.pursuit == {"_target_": "cep.sim.pursuit.Intercept"}  # a group's key takes its conf/ option's name
+    assert cfg.train.episodes == TrainRun().train.episodes  # nothing else changes
+    with pytest.raises(ConfigError, match=r"train.distil_rounds=101: must be an integer in \[0, 100\]"):
+        with_overrides(TrainRun(), ["train.distil_rounds=101"], keys)
+    with pytest.raises(ConfigError, match="overrides='train.episodes=3': must be KEY=VALUE with KEY one of"):
+        with_overrides(TrainRun(), ["train.episodes=3"], keys)

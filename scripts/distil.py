@@ -17,7 +17,6 @@ import sys
 from pathlib import Path
 
 from cep.runs.config import ConfigError
-from cep.sim.checks import ParameterError
 from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.distil import distil_deployed
 from cep.runs.train import BEFORE_DISTIL
@@ -34,7 +33,7 @@ def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
 
     cfg = load_run_config(run)
     if "train.distil_rounds" not in (item.partition("=")[0] for item in overrides):
-        overrides = ["train.distil_rounds=4", *overrides]  # the run trained without one: the study's default
+        overrides = ["train.distil_rounds=4", *overrides]  # the script's default, whatever the run's own
     cfg = with_overrides(cfg, overrides, KEYS)
     zip_path = model_path(run)
     if saved_agent(zip_path) != "sr2l":
@@ -62,7 +61,7 @@ def main(argv=None) -> None:
     torch.set_num_threads(1)
     try:
         info = distil_run(args.run, args.out, args.overrides)
-    except (ParameterError, FileNotFoundError) as err:  # a ConfigError, or a group's option that is not there
+    except (ConfigError, FileNotFoundError) as err:
         sys.exit(f"cep: {err}")
     print(json.dumps({k: v for k, v in info.items() if k != "per_round"}))
 

@@ -37,7 +37,6 @@ from typing import Callable
 
 from cep.agents.policies import load_policy
 from cep.analysis.convergence import convergence_summary
-from cep.runs.paper import DURING_TRAINING
 from cep.analysis.figures import episode_figures, monte_carlo_figure
 from cep.analysis.report import (add_paired, collect_cells, collect_results, default_cell_table, generalisation_table,
                                  headline, headline_table, paired_by_seed, read_table1, table1_rows, verdict_counts,
@@ -46,7 +45,7 @@ from cep.runs.banks import named_bank
 from cep.runs.command_line import quote_override
 from cep.runs.run_files import load_run_config
 from cep.runs.episodes import read_episodes
-from cep.runs.paper import DEFAULT_CELL
+from cep.runs.paper import DEFAULT_CELL, DURING_TRAINING
 from cep.runs.records import code_version, copy_file, portable, write_json, write_rows
 from cep.runs.scheduler import Step, command, machine, run_command, run_steps
 

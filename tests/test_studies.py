@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from cep.analysis.studies import mean_escape, per_seed, verdict_counts
+from cep.analysis.studies import mean_escape, per_seed, verdicts_against
 from cep.runs.records import bits, unbits
 from cep.runs.studies import CELLS, Plan, cell_folder
 
@@ -52,7 +52,7 @@ def test_a_mean_needs_every_cell_and_a_seed_without_a_value_keeps_its_place():
 
 def test_verdicts_are_counted_per_kind():
     rows = [{"vs_pfm": "above"}, {"vs_pfm": "tied"}, {"vs_pfm": "above"}, {}]
-    assert verdict_counts(rows, "pfm") == {"above": 2, "tied": 1, "below": 0}
+    assert verdicts_against(rows, "pfm") == {"above": 2, "tied": 1, "below": 0}
 
 
 def test_the_pursuit_study_trains_against_each_strategy_on_the_seeds_asked(tmp_path, study):

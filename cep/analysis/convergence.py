@@ -13,7 +13,6 @@ from cep.analysis.report import convergence_episode, first_episode_reaching
 from cep.runs.records import read_rows
 
 
-
 def runs_in(out: Path, agents: list[str]) -> dict[str, list[Path]]:
     """The run folders ``<out>/<agent>/seed<k>`` that hold an ``episodes.csv``, per agent."""
     return {agent: sorted(p.parent for p in (out / agent).glob("seed*/episodes.csv")) for agent in agents}

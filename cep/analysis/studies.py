@@ -33,7 +33,7 @@ def plateau(run: Path) -> int | None:
     return convergence_episode([r["reward_per_step"] for r in read_rows(path)]) if path.is_file() else None
 
 
-def verdict_counts(rows: list[dict], baseline: str) -> dict[str, int]:
+def verdicts_against(rows: list[dict], baseline: str) -> dict[str, int]:
     """How many of ``rows`` are strictly above, tied with, strictly below ``baseline`` (``report.add_paired``)."""
     found = [r.get(f"vs_{baseline}") for r in rows]
     return {v: found.count(v) for v in VERDICTS}

@@ -1,5 +1,6 @@
 """The paper's Table 1 (copied into ``cep/reference/`` from the project's shared reference): the grid a
-training run can sample its cells from, and the numbers the report compares with."""
+training run can sample its cells from, and the numbers the report compares with; the paper's default cell and the
+convergence study's evaluations during training (its protocol)."""
 
 from __future__ import annotations
 

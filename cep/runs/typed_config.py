@@ -11,6 +11,7 @@ from dataclasses import fields, is_dataclass
 from typing import Any, Collection, Sequence
 
 from cep.runs.config import Config, ConfigError, EvaluateRun, TrainRun
+from cep.runs.config_error import config_keys
 from cep.runs.groups import group_option, group_options
 from cep.runs.pursuers_config import PursuersRun
 
@@ -78,8 +79,9 @@ def to_config(cfg, schema: type = None) -> Config:
 
 
 def with_overrides(cfg: Config, overrides: Sequence[str], allowed: Collection[str]) -> Config:
-    """``cfg`` with ``KEY=VALUE`` overrides of the dotted keys ``allowed``, typed and checked as a command line's are:
-    a config group's key (``pursuit``) takes one of its options' names. Raises ConfigError naming the key."""
+    """``cfg`` with ``KEY=VALUE`` overrides of the dotted keys ``allowed``: each value converted to its field's type
+    by OmegaConf (plain values; no Hydra grammar such as ``null`` or lists) and the whole checked by the schema; a
+    config group's key (``pursuit``) takes one of its options' names. Raises ConfigError naming the key."""
     from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
@@ -88,7 +90,8 @@ def with_overrides(cfg: Config, overrides: Sequence[str], allowed: Collection[st
         key, sep, text = item.partition("=")
         if not sep or key not in allowed:
             raise ConfigError("overrides", item, f"must be KEY=VALUE with KEY one of {', '.join(allowed)}")
-        value = group_option(key, text) if group_options(key) else text
+        with config_keys():
+            value = group_option(key, text) if group_options(key) else text
         try:
             OmegaConf.update(node, key, value, merge=False)
         except OmegaConfBaseException as err:

@@ -33,7 +33,6 @@ import torch
 from bench_output import emit
 
 from cep.runs.config import TrainRun
-from cep.runs.records import code_version
 from cep.runs.train import build_model, make_vec_env
 
 
@@ -87,6 +86,8 @@ def scaffold_in(checkout: Path, steps: int, seed: int) -> dict:
 
 
 def against_baseline(baseline: Path, steps: int, rounds: int, seed: int) -> dict:
+    from cep.runs.records import code_version  # here, like machine(): a baseline's scaffold-only run may predate them
+
     here = Path(__file__).resolve().parents[2]
     found: dict[str, list[dict]] = {"this": [], "baseline": []}
     for round_ in range(rounds):  # which goes first alternates: a drift of the machine's speed favours neither
@@ -126,7 +127,7 @@ def main() -> None:
     if args.scaffold_only:
         print(json.dumps(scaffold_vs_step(args.steps, args.seed)))
         return
-    from cep.runs.scheduler import machine  # here: a --baseline checkout's scaffold-only run may predate it
+    from cep.runs.scheduler import machine  # here: a --baseline checkout's scaffold-only run may predate it (7296b0b)
 
     report = {"machine": machine(),
               "scaffold": scaffold_vs_step(args.steps, args.seed),

@@ -12,12 +12,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from cep.agents.policies import SR2L_MODES
 from cep.analysis.report import ablation_rows, ablation_table, collect_results
-from cep.runs.scheduler import run_command
+from cep.runs.scheduler import command, run_command
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -26,10 +25,11 @@ def sweep(args, experiments: list[str] | None) -> None:
     """One multirun of cep.train: the ablations of ``experiments``, or the default (None), every seed."""
     choice = ["experiment=" + ",".join(experiments)] if experiments else []
     subdir = "${hydra:runtime.choices.experiment}" if experiments else "default"
-    cmd = [sys.executable, "-m", "cep.train", "-m", "hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}",
-           "agent=sr2l", *choice, "seed=" + ",".join(map(str, args.seeds)), f"train.episodes={args.episodes}",
-           f"eval.episodes={args.eval_episodes}", f"eval.policy={args.policy}", "train.progress_bar=false",
-           "train.checkpoint_every=0", f"hydra.sweep.dir={args.out}", f"hydra.sweep.subdir={subdir}/seed${{seed}}"]
+    cmd = command("cep.train", "-m", "hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}",
+                  "agent=sr2l", *choice, "seed=" + ",".join(map(str, args.seeds)), f"train.episodes={args.episodes}",
+                  f"eval.episodes={args.eval_episodes}", f"eval.policy={args.policy}", "train.progress_bar=false",
+                  "train.checkpoint_every=0", f"hydra.sweep.dir={args.out}",
+                  f"hydra.sweep.subdir={subdir}/seed${{seed}}")
     run_command(cmd, ROOT)
 
 

@@ -19,7 +19,7 @@ import json
 from pathlib import Path
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.analysis.studies import cell_name, mean_escape, rows_of, verdict_counts
+from cep.analysis.studies import cell_name, mean_escape, rows_of, verdicts_against
 from cep.runs.records import write_json
 from cep.runs.studies import CELLS, Plan, run_study, study_arguments
 
@@ -93,7 +93,7 @@ def compared(default_folder: Path, paper_folder: Path) -> dict | None:
     paper = {cell_name(r): r for r in rows if r["agent"] == "paper"}
     return {"default_mean_escape_pct": mean_escape(default),
             "paper_mean_escape_pct": mean_escape(list(paper.values())),
-            "default_vs_paper": verdict_counts(default, "paper"),
+            "default_vs_paper": verdicts_against(default, "paper"),
             "cells": {cell_name(r): {"default_escape_pct": r["escape_pct"],
                                      "paper_escape_pct": paper[cell_name(r)]["escape_pct"],
                                      "only_default": r["only_ours"], "only_paper": r["only_paper"],

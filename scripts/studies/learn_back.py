@@ -61,15 +61,15 @@ def train_generation(args, seed: int, g: int) -> None:
     if not trained(pursuers):
         shutil.rmtree(pursuers, ignore_errors=True)  # a PPO run has no checkpoints: an interrupted one starts again
         run(command("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
-                f"learn.timesteps={args.pursuer_timesteps}", f"seed={seed}", *CELL, f"hydra.run.dir={pursuers}"))
+                    f"learn.timesteps={args.pursuer_timesteps}", f"seed={seed}", *CELL, f"hydra.run.dir={pursuers}"))
     if not trained(evader):
         if (evader / "checkpoints").is_dir():
             run(command("cep.train", f"resume={evader}"))
         else:
             run(command("cep.train", f"experiment={args.evader_experiment}", f"seed={seed}",
-                    f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=learned",
-                    f"pursuit.model={pursuers}", *args.train_override, "train.progress_bar=false",
-                    f"hydra.run.dir={evader}"))
+                        f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=learned",
+                        f"pursuit.model={pursuers}", *args.train_override, "train.progress_bar=false",
+                        f"hydra.run.dir={evader}"))
 
 
 def opponents(args, seed: int) -> dict[str, dict]:

@@ -24,8 +24,8 @@ from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
-from cep.runs.records import code_version, read_rows, write_json, write_rows
 from cep.runs.paper import DEFAULT_CELL
+from cep.runs.records import code_version, read_rows, write_json, write_rows
 from cep.runs.scheduler import in_processes
 from cep.runs.studies import CELLS, cell_folder
 

@@ -19,7 +19,7 @@ import json
 from pathlib import Path
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.analysis.studies import cell_name, mean_escape, per_seed, plateau, rows_of, verdict_counts
+from cep.analysis.studies import cell_name, mean_escape, per_seed, plateau, rows_of, verdicts_against
 from cep.runs.groups import group_options
 from cep.runs.studies import CELLS, Plan, run_study, study_arguments
 
@@ -82,7 +82,7 @@ def report(args) -> dict:
                     mine = add_paired([*alone, *rows_of(eval_folder(args, planner, setting, policy, seed), "sr2l",
                                                         seed)], "alone")[len(alone):]
                     escapes.append(mean_escape(mine))
-                    verdicts.append(verdict_counts(mine, "alone"))
+                    verdicts.append(verdicts_against(mine, "alone"))
                     margins.append(None if escapes[-1] is None or entry["alone"] is None
                                    else round(escapes[-1] - entry["alone"], 2))
                 entry[f"{setting}_{policy}"] = {"escape": escapes, "margin": margins, "vs_alone": verdicts}

@@ -20,7 +20,7 @@ import json
 from pathlib import Path
 
 from cep.analysis.report import add_paired, markdown_table
-from cep.analysis.studies import cell_name, mean_escape, rows_of, verdict_counts
+from cep.analysis.studies import cell_name, mean_escape, rows_of, verdicts_against
 from cep.runs.groups import group_options
 from cep.runs.records import portable
 from cep.runs.scheduler import Step, command
@@ -77,7 +77,7 @@ def plan(args) -> Plan:
     learned = ()
     if "learned" in args.strategies and not (pursuers / "metrics.json").is_file():
         work.trainings.append(Step("train_pursuers", command("cep.train_pursuers", *args.pursuer_override,
-                                                         f"hydra.run.dir={pursuers}")))
+                                                             f"hydra.run.dir={pursuers}")))
         learned = ("train_pursuers",)
     trained = {}
     for evader in evaders(args):
@@ -118,7 +118,7 @@ def report(args) -> dict:
                 rows = rows_of(eval_folder(args, evader, strategy), label, evader["seed"])
                 if label != "pfm":
                     rows = add_paired([*baseline[strategy], *rows], "pfm")[len(baseline[strategy]):]
-                    counts = {k: counts[k] + v for k, v in verdict_counts(rows, "pfm").items()}
+                    counts = {k: counts[k] + v for k, v in verdicts_against(rows, "pfm").items()}
                 escapes.append(mean_escape(rows))
                 scored = [r for r in rows if "escape_pct" in r]
                 if scored:

@@ -246,6 +246,7 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
                                     "-" if "p" not in e else f"{e['p']:.3g}",
                                     "-" if e.get("gap_closed") is None else f"{e['gap_closed']:g}"] for e in target]),
                   ""]
+    lines += per_cell_table(found, TARGET[0])
     table = []
     for strategy in STRATEGIES:
         for row in [*PLANNERS, *LEARNED]:
@@ -254,17 +255,37 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
                 continue
             counts = {v: sum(e.get("verdict") == v for e in mine) for v in ("above", "tied", "below")}
             seeds = sorted({e["seed"] for e in mine}, key=lambda s: -1 if s is None else s)
-            means = []
-            for seed in seeds:
+            means, counts_of = [], {len([e for e in mine if e["seed"] == s]) for s in seeds}
+            for seed in seeds:  # a seed that played fewer cells than another says how many
                 pcts = [e["escape_pct"] for e in mine if e["seed"] == seed]
-                means.append(f"{sum(pcts) / len(pcts):.1f}")
+                means.append(f"{sum(pcts) / len(pcts):.1f}" + (f" ({len(pcts)})" if len(counts_of) > 1 else ""))
             versus = f"{counts['above']}-{counts['tied']}-{counts['below']}" if sum(counts.values()) else "best"
             table.append([strategy, row, len({e['cell'] for e in mine}),
                           " / ".join("-" if s is None else str(s) for s in seeds), " / ".join(means), versus])
-    lines += ["## Every column", "", "Mean escape % over the cells played, per seed; cells strictly above / tied / "
-              "strictly below the best planner, summed over seeds (*best*: the row is that planner).", "",
+    lines += ["## Every column", "", "Mean escape % over the cells played, per seed (in brackets, how many, where "
+              "the seeds of a row played different cells); cells strictly above / tied / strictly below the best "
+              "planner, summed over seeds (*best*: the row is that planner).", "",
               *markdown_table(["pursuit", "row", "cells", "seeds", "escape % per seed", "vs best planner"], table)]
     return "\n".join(lines) + "\n"
+
+
+def per_cell_table(found: list[dict], strategy: str) -> list[str]:
+    """The cells ``strategy``'s column was played in, one column each: every (row, seed)'s escape % and its verdict
+    against the best planner of the cell (+ above, = tied, - below)."""
+    mine = [e for e in found if e["strategy"] == strategy]
+    cells = [cell_folder(c) for c in CELLS if any(e["cell"] == cell_folder(c) for e in mine)]
+    if len(cells) < 2:
+        return []
+    mark = {"above": " +", "tied": " =", "below": " -"}
+    rows = []
+    for row in [*PLANNERS, *LEARNED]:
+        for seed in sorted({e["seed"] for e in mine if e["row"] == row}, key=lambda s: -1 if s is None else s):
+            here = {e["cell"]: e for e in mine if e["row"] == row and e["seed"] == seed}
+            rows.append([row, "-" if seed is None else seed] + [
+                f"{here[c]['escape_pct']:g}{mark.get(here[c].get('verdict'), '')}" if c in here else "-" for c in cells])
+    return [f"## {strategy}: every cell played", "", "Escape % per cell (+ / = / -: strictly above, tied with, "
+            "strictly below the best planner of the cell, McNemar's exact test on the same episodes).", "",
+            *markdown_table(["row", "seed", *cells], rows), ""]
 
 
 def main(argv=None) -> None:

@@ -131,3 +131,18 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     capsys.readouterr()
     benchmark.main(argv)
     assert "0 (row, seed, strategy, cell) to play" in capsys.readouterr().out
+
+
+def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdict(study):
+    benchmark = study("benchmark")
+    found = [{"strategy": "intercept", "cell": "V1.0_R1.0_m10", "row": "search", "seed": None, "escape_pct": 99.0},
+             {"strategy": "intercept", "cell": "V1.0_R1.0_m50", "row": "search", "seed": None, "escape_pct": 53.0},
+             {"strategy": "intercept", "cell": "V1.0_R1.0_m50", "row": "mixture", "seed": 1, "escape_pct": 71.2,
+              "verdict": "above"},
+             {"strategy": "intercept", "cell": "V1.0_R1.0_m10", "row": "mixture", "seed": 1, "escape_pct": 98.5,
+              "verdict": "tied"},
+             {"strategy": "guard", "cell": "V1.0_R1.0_m50", "row": "pfm", "seed": None, "escape_pct": 80.0}]
+    lines = benchmark.per_cell_table(found, "intercept")
+    assert "| row | seed | V1.0_R1.0_m10 | V1.0_R1.0_m50 |" in lines  # the cells played, in the studies' order
+    assert "| search | - | 99 | 53 |" in lines and "| mixture | 1 | 98.5 = | 71.2 + |" in lines
+    assert benchmark.per_cell_table(found, "guard") == []  # one cell: the target's table says it all

@@ -246,7 +246,8 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
                                     "-" if "p" not in e else f"{e['p']:.3g}",
                                     "-" if e.get("gap_closed") is None else f"{e['gap_closed']:g}"] for e in target]),
                   ""]
-    lines += per_cell_table(found, TARGET[0])
+    for strategy in STRATEGIES:  # the columns played in more than one cell, cell by cell
+        lines += per_cell_table(found, strategy)
     table = []
     for strategy in STRATEGIES:
         for row in [*PLANNERS, *LEARNED]:
@@ -282,7 +283,8 @@ def per_cell_table(found: list[dict], strategy: str) -> list[str]:
         for seed in sorted({e["seed"] for e in mine if e["row"] == row}, key=lambda s: -1 if s is None else s):
             here = {e["cell"]: e for e in mine if e["row"] == row and e["seed"] == seed}
             rows.append([row, "-" if seed is None else seed] + [
-                f"{here[c]['escape_pct']:g}{mark.get(here[c].get('verdict'), '')}" if c in here else "-" for c in cells])
+                f"{here[c]['escape_pct']:g}{mark.get(here[c].get('verdict'), '')}" if c in here else "-"
+                for c in cells])
     return [f"## {strategy}: every cell played", "", "Escape % per cell (+ / = / -: strictly above, tied with, "
             "strictly below the best planner of the cell, McNemar's exact test on the same episodes).", "",
             *markdown_table(["row", "seed", *cells], rows), ""]

@@ -33,6 +33,7 @@ from pathlib import Path
 
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
+from cep.analysis.studies import per_seed
 from cep.runs.banks import named_bank
 from cep.runs.config import TrainRun
 from cep.runs.groups import build_planner, group_option, group_options
@@ -146,6 +147,11 @@ def play(args, row: str, seed: int | None, strategy: str, cell: tuple, code: str
         "code": code}
 
 
+def seed_order(seed: int | None) -> int:
+    """A planner's row (no seed) before the learned rows' seeds."""
+    return -1 if seed is None else seed
+
+
 def seeds_of(args, row: str) -> list[int | None]:
     return [None] if row in PLANNERS else args.seeds
 
@@ -255,14 +261,14 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
             if not mine:
                 continue
             counts = {v: sum(e.get("verdict") == v for e in mine) for v in ("above", "tied", "below")}
-            seeds = sorted({e["seed"] for e in mine}, key=lambda s: -1 if s is None else s)
+            seeds = sorted({e["seed"] for e in mine}, key=seed_order)
             means, counts_of = [], {len([e for e in mine if e["seed"] == s]) for s in seeds}
             for seed in seeds:  # a seed that played fewer cells than another says how many
                 pcts = [e["escape_pct"] for e in mine if e["seed"] == seed]
                 means.append(f"{sum(pcts) / len(pcts):.1f}" + (f" ({len(pcts)})" if len(counts_of) > 1 else ""))
             versus = f"{counts['above']}-{counts['tied']}-{counts['below']}" if sum(counts.values()) else "best"
             table.append([strategy, row, len({e['cell'] for e in mine}),
-                          " / ".join("-" if s is None else str(s) for s in seeds), " / ".join(means), versus])
+                          per_seed(seeds), " / ".join(means), versus])
     lines += ["## Every column", "", "Mean escape % over the cells played, per seed (in brackets, how many, where "
               "the seeds of a row played different cells); cells strictly above / tied / strictly below the best "
               "planner, summed over seeds (*best*: the row is that planner).", "",
@@ -280,7 +286,7 @@ def per_cell_table(found: list[dict], strategy: str) -> list[str]:
     mark = {"above": " +", "tied": " =", "below": " -"}
     rows = []
     for row in [*PLANNERS, *LEARNED]:
-        for seed in sorted({e["seed"] for e in mine if e["row"] == row}, key=lambda s: -1 if s is None else s):
+        for seed in sorted({e["seed"] for e in mine if e["row"] == row}, key=seed_order):
             here = {e["cell"]: e for e in mine if e["row"] == row and e["seed"] == seed}
             rows.append([row, "-" if seed is None else seed] + [
                 f"{here[c]['escape_pct']:g}{mark.get(here[c].get('verdict'), '')}" if c in here else "-"

@@ -130,3 +130,74 @@ def test_the_command_trains_and_evaluates_in_the_debug_budget(tmp_path, root):
     assert evaluated.returncode == 0, evaluated.stderr[-2000:]
     result = json.loads((tmp_path / "eval" / "evaluation.json").read_text())
     assert result["metrics"] == metrics["against_learned"]["metrics"]
+
+
+@pytest.fixture(scope="module")
+def residual(tmp_path_factory, compose_pursuers):
+    from cep.runs.train_pursuers import train_pursuers
+
+    folder = tmp_path_factory.mktemp("residual") / "run"
+    train_pursuers(compose_pursuers(*SMALL, "learn.base=intercept", "learn.log_std_init=-1"), folder)
+    return folder
+
+
+def test_a_zero_residual_plays_its_base_exactly_in_training_and_in_play(residual, make_env, monkeypatch):
+    import cep
+    from cep.agents.learned_pursuit import LearnedPursuit
+    from cep.agents.planner import PotentialField
+
+    strategy = LearnedPursuit(str(residual))
+    assert strategy.base_name == "intercept" and strategy.memoryless
+    monkeypatch.setattr(strategy, "_actions", lambda obs: np.zeros((len(obs), 2), np.float32))
+    kwargs = dict(n_pursuers=8, t_max=80)
+    played, base = make_env(**kwargs, pursuit=strategy).unwrapped, make_env(**kwargs, pursuit="intercept").unwrapped
+    game = cep.parallel_env(**kwargs, pursuit="intercept", residual=True, evader=PotentialField())
+    planner = PotentialField()
+    for seed in (3, 4):
+        for env in (played, base):
+            env.reset(seed=seed)
+        game.reset(seed=seed)
+        while game.agents:
+            game.step({agent: np.zeros(2, np.float32) for agent in game.agents})
+            for env in (played, base):
+                env.step(planner.action(env.sensed))
+            np.testing.assert_array_equal(played.pursuer_positions, base.pursuer_positions)
+            np.testing.assert_array_equal(game.env.pursuer_positions, base.pursuer_positions)
+        assert game.env.t == base.t
+
+
+def test_the_residual_strategy_plays_what_its_training_game_plays(residual, make_env):
+    import cep
+    from cep.agents.learned_pursuit import LearnedPursuit
+    from cep.agents.planner import PotentialField
+
+    strategy = LearnedPursuit(str(residual))
+    kwargs = dict(n_pursuers=4, t_max=60)
+    env = make_env(**kwargs, pursuit=strategy).unwrapped
+    game = cep.parallel_env(**kwargs, pursuit="intercept", residual=True, evader=PotentialField())
+    planner, moved = PotentialField(), 0.0
+    env.reset(seed=9)
+    observations, _ = game.reset(seed=9)
+    while game.agents:
+        batch = strategy.policy.predict(np.stack([observations[a] for a in game.agents]), deterministic=True)[0]
+        moved = max(moved, float(np.abs(batch).max()))  # one batch of every pursuer, as PPO collects in training
+        observations, *_ = game.step(dict(zip(game.agents, batch)))
+        env.step(planner.action(env.sensed))
+        np.testing.assert_array_equal(env.pursuer_positions, game.env.pursuer_positions)
+    assert moved > 0  # the residual is not zero: the sum, not the base alone, is what both play
+
+
+def test_a_residual_base_is_checked_by_name(residual, compose_pursuers):
+    from cep.agents.learned_pursuit import LearnedPursuit
+    from cep.runs.command_line import precheck
+
+    assert compose_pursuers(*SMALL, "learn.base=guard").learn.base == "guard"
+    with pytest.raises(ConfigError) as err:
+        precheck("train_pursuers", ["learn.base=mixture"])
+    assert err.value.name == "learn.base"
+    with pytest.raises(ConfigError) as err:
+        precheck("train_pursuers", ["learn.log_std_init=5"])
+    assert err.value.name == "learn.log_std_init"
+    with pytest.raises(ValueError, match="^base=paper: the model learned a residual on intercept"):
+        LearnedPursuit(str(residual), base="paper")
+    assert LearnedPursuit(str(residual / "model.zip"), base="intercept").base_name == "intercept"

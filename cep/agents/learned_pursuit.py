@@ -12,6 +12,7 @@ import numpy as np
 from cep.sim.files import file_version
 from cep.sim.geometry import ray_directions
 from cep.sim.parallel import pursuer_observation_size, pursuer_observations
+from cep.sim.pursuit import pursuit_strategy
 
 
 @functools.lru_cache(maxsize=4)
@@ -23,18 +24,34 @@ def _load(path: str, *version: int) -> object:
     return model
 
 
+def trained_base(model: Path) -> str | None:
+    """The strategy a run of ``cep.train_pursuers`` learned a residual on (its ``learn.base``), None for a plain
+    policy or a model.zip without its run folder."""
+    config = (model if model.is_dir() else model.parent) / "config.yaml"
+    if not config.is_file():
+        return None
+    import yaml
+
+    return (yaml.safe_load(config.read_text()).get("learn") or {}).get("base")
+
+
 class LearnedPursuit:
     """Every pursuer observes what it senses (as in the PettingZoo game, ``pursuer_rays`` rays) and commands the
     velocity the shared policy gives it, deterministic, times Vp_max (the norm clipped to 1); chasing means sensing
-    the evader. ``model``: a run folder of ``cep.train_pursuers`` or its model.zip."""
+    the evader. ``model``: a run folder of ``cep.train_pursuers`` or its model.zip. ``base``: the strategy the
+    policy's command is added to (a residual policy, ``learn.base`` of its training); read from the run folder, so it
+    is given only with a bare model.zip, and a ``base`` other than the run's is refused."""
 
-    memoryless = True  # a deterministic policy of what each pursuer senses now (cep.sim.snapshot)
-
-    def __init__(self, model: str, pursuer_rays: int = 16, name: str = "learned"):
+    def __init__(self, model: str, pursuer_rays: int = 16, name: str = "learned", base: str | None = None):
         path = Path(model)
         self.zip = path / "model.zip" if path.is_dir() else path
         if not self.zip.is_file():
             raise ValueError(f"model={model}: neither a run folder of cep.train_pursuers nor its model.zip")
+        trained_on = trained_base(path)
+        if base is not None and trained_on is not None and base != trained_on:
+            raise ValueError(f"base={base}: the model learned a residual on {trained_on} (its run's learn.base)")
+        self.base_name = base if base is not None else trained_on
+        self.base = None if self.base_name is None else pursuit_strategy(self.base_name)
         self.pursuer_rays, self.name = int(pursuer_rays), name
         observed = self.policy.observation_space.shape[0]
         if observed != pursuer_observation_size(self.pursuer_rays):  # the policy would read garbage, or fail
@@ -53,8 +70,14 @@ class LearnedPursuit:
     def policy(self):
         return _load(*file_version(self.zip))
 
+    @property
+    def memoryless(self) -> bool:  # a deterministic policy of what each pursuer senses now (cep.sim.snapshot)
+        return self.base is None or getattr(self.base, "memoryless", False)
+
     def start(self, arena, n_pursuers: int) -> None:
         self._model = self.policy  # looked up once an episode: a file's version costs a stat and a path resolve
+        if self.base is not None:
+            self.base.start(arena, n_pursuers)
 
     def _actions(self, obs: np.ndarray) -> np.ndarray:
         """What ``PPO.predict(obs, deterministic=True)`` returns, through the same layers without its per-call
@@ -74,5 +97,11 @@ class LearnedPursuit:
                                    s.chase_speed, self._directions, s.boundary.a, s.boundary.e,
                                    s.max_boundary_distance, float(s.t), float(s.t_max), np.arange(m))
         actions = self._actions(obs) if m else np.zeros((0, 2))
+        if self.base is not None:  # in float64, as the training game (cep.sim.parallel) scales the actions
+            actions = actions.astype(np.float64)
         norm = np.maximum(np.hypot(actions[:, 0], actions[:, 1]), 1.0)
-        return actions / norm[:, None] * s.chase_speed, s.sees()
+        learned = actions / norm[:, None] * s.chase_speed
+        if self.base is None:
+            return learned, s.sees()
+        commanded, _ = self.base.commands(s)  # added as cep.sim.pursuit.Commanded adds them in training
+        return np.asarray(commanded, dtype=np.float64) + learned, s.sees()

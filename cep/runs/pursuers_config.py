@@ -11,6 +11,10 @@ from cep.runs.config import Config
 from cep.runs.limits import MAX_ENVS, MAX_REWARD_TERM
 from cep.sim import checks
 from cep.sim.env import MAX_RAYS
+from cep.sim.pursuit import STRATEGIES
+
+#: the hand-written strategies a learned residual can sit on (a mixture's member changes per episode: not one)
+RESIDUAL_BASES = tuple(name for name in STRATEGIES if name != "mixture")
 
 
 @dataclass
@@ -33,6 +37,10 @@ class PursuerLearning:
     # the evader they learn against: null, the planner (planner=...); or a trained run folder, its policy
     # (eval.policy: an SR2L run deployed or its actor alone), in that run's own env.*
     evader_model: Optional[str] = None
+    # null: the policy's command is the pursuer's velocity; a strategy of RESIDUAL_BASES: the policy learns a
+    # residual added to that strategy's command (a zero residual plays the strategy itself)
+    base: Optional[str] = None
+    log_std_init: float = 0.0  # the exploration noise's log std at the start (SB3's default 0), in [-20, 2]
 
     def check(self) -> None:
         checks.integer("learn.timesteps", self.timesteps, low=1, high=10**9)
@@ -46,6 +54,9 @@ class PursuerLearning:
         checks.integer("learn.pursuer_rays", self.pursuer_rays, low=1, high=MAX_RAYS)
         for name in ("closing_weight", "capture_reward", "escape_penalty"):
             checks.number(f"learn.{name}", getattr(self, name), low=0.0, high=MAX_REWARD_TERM)
+        if self.base is not None:
+            checks.choice("learn.base", self.base, RESIDUAL_BASES)
+        checks.number("learn.log_std_init", self.log_std_init, low=-20.0, high=2.0)
 
 
 @dataclass

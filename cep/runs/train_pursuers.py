@@ -71,6 +71,7 @@ def pursuer_vec_env(cfg: PursuersRun, evader, env_kwargs: dict):
     learn = cfg.learn
     game = parallel_env(evader=evader, pursuer_rays=learn.pursuer_rays, closing_weight=learn.closing_weight,
                         capture_reward=learn.capture_reward, escape_penalty=learn.escape_penalty,
+                        pursuit=learn.base, residual=learn.base is not None,
                         **{k: v for k, v in env_kwargs.items() if k != "pursuit"})
     return _SeededVecEnv(ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(game), learn.n_envs, num_cpus=0,
                                                base_class="gymnasium"))
@@ -90,7 +91,8 @@ def train_pursuers(cfg: PursuersRun, run_dir: str | Path) -> dict:
     learn = cfg.learn
     model = PPO("MlpPolicy", pursuer_vec_env(cfg, evader, env_kwargs), learning_rate=learn.learning_rate,
                 n_steps=learn.n_steps, batch_size=learn.batch_size, n_epochs=learn.n_epochs, gamma=learn.gamma,
-                policy_kwargs={"net_arch": list(learn.net_arch)}, seed=cfg.seed, device=cfg.device, verbose=0)
+                policy_kwargs={"net_arch": list(learn.net_arch), "log_std_init": learn.log_std_init}, seed=cfg.seed,
+                device=cfg.device, verbose=0)
     start = time.perf_counter()
     model.learn(total_timesteps=learn.timesteps)
     wall = round(time.perf_counter() - start, 2)

@@ -6,7 +6,8 @@
 
 Agents: ``evader`` (unless ``evader`` is a planner, which then drives it) and ``pursuer_i`` for each i in
 ``learners`` (default: every pursuer); the other pursuers follow ``pursuit`` (any strategy of
-:mod:`cep.sim.pursuit`, the paper's by default). Every other keyword is :class:`cep.sim.env.ConfinementEscapeEnv`'s,
+:mod:`cep.sim.pursuit`, the paper's by default). ``residual=True``: a learner's command is added to what ``pursuit``
+commands it (residual learning: zero actions play ``pursuit`` itself). Every other keyword is :class:`cep.sim.env.ConfinementEscapeEnv`'s,
 and reset options are its own (``evader``, ``pursuers``).
 
 The evader's observation, action and reward are the single-agent env's. A pursuer acts with a velocity command in
@@ -56,10 +57,10 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
 
     def __init__(self, learners: Sequence[int] | str = "all", evader: Any = "agent", pursuit: Any = None,
                  pursuer_rays: int = 16, capture_reward: float = 1.0, escape_penalty: float = 1.0,
-                 closing_weight: float = 0.1, **env_kwargs):
+                 closing_weight: float = 0.1, residual: bool = False, **env_kwargs):
         self._made_with = dict(learners=learners, evader=evader, pursuit=pursuit, pursuer_rays=pursuer_rays,
                                capture_reward=capture_reward, escape_penalty=escape_penalty,
-                               closing_weight=closing_weight, **env_kwargs)
+                               closing_weight=closing_weight, residual=residual, **env_kwargs)
         n = int(env_kwargs.get("n_pursuers", 30))
         self.learners = tuple(range(n)) if learners == "all" else tuple(int(i) for i in learners)
         for i in self.learners:
@@ -74,7 +75,7 @@ class ConfinementEscapeParallelEnv(ParallelEnv):
             checks.number(name, value, low=0.0)
         base = pursuit_strategy(pursuit)
         # with no learner the base strategy itself: the paper's then plays its compiled fast path
-        strategy = Commanded(base, self.learners) if self.learners else base
+        strategy = Commanded(base, self.learners, residual=bool(residual)) if self.learners else base
         self.env = ConfinementEscapeEnv(pursuit=strategy, **env_kwargs)
         self.evader_driver = None if evader == "agent" else evader
         self.pursuer_rays, self.capture_reward, self.escape_penalty = int(pursuer_rays), capture_reward, escape_penalty

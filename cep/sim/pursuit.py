@@ -245,10 +245,13 @@ class Converge:
 @dataclass
 class Commanded:
     """The pursuers of ``controlled`` take the velocities set in ``external`` (each (2,), m/s) before the step; the
-    others follow ``base``. What the PettingZoo env's learning pursuers act through."""
+    others follow ``base``. What the PettingZoo env's learning pursuers act through. ``residual``: the controlled
+    pursuers take ``base``'s command plus ``external`` instead (residual learning on a hand-written strategy: a zero
+    residual plays ``base`` exactly; the env clips the sum to Vp_max)."""
 
     base: Any = field(default_factory=PaperPursuit)
     controlled: tuple = ()
+    residual: bool = False
     name: str = "commanded"
     external: np.ndarray = field(default=None, repr=False, compare=False)
 
@@ -263,9 +266,10 @@ class Commanded:
     def commands(self, situation: PursuitSituation) -> tuple[np.ndarray, np.ndarray]:
         commanded, chasing = self.base.commands(situation)
         commanded, chasing = np.array(commanded, dtype=np.float64), np.array(chasing, dtype=bool)
-        for i in self.controlled:
-            commanded[i] = self.external[i]
-            chasing[i] = bool(situation.sees()[i])
+        controlled = list(self.controlled)
+        commanded[controlled] = commanded[controlled] + self.external[controlled] if self.residual else \
+            self.external[controlled]
+        chasing[controlled] = situation.sees()[controlled]
         return commanded, chasing
 
 

@@ -131,6 +131,21 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     capsys.readouterr()
     benchmark.main(argv)
     assert "0 (row, seed, strategy, cell) to play" in capsys.readouterr().out
+    tuning = tmp_path / "tuning"  # the same rows on the tuning bank: other episodes, their own file, no oracle
+    benchmark.main([*argv[:-2], "--bank", "tuning", "--out", str(tuning), "--rows", "pfm"])
+    screened = json.loads((tuning / "benchmark.json").read_text())
+    assert screened["bank"] == "tuning" and "oracle_pct" not in screened["cells"][0]
+    assert json.loads((tuning / "outcomes.json").read_text()).keys() == {"pfm/-/intercept/V1.0_R1.0_m10"}
+    from cep.agents.planner import PotentialField
+    from cep.runs.banks import named_bank
+    from cep.runs.episodes import run_episodes
+    from cep.agents.policies import PlannerPolicy
+
+    kwargs = benchmark.env_kwargs(benchmark.argparse.Namespace(), "pfm", None, "intercept", (1.0, 1.0, 10))
+    first = named_bank("tuning")
+    played = [e.escaped for e in run_episodes(kwargs, PlannerPolicy(PotentialField()), range(first, first + 3))]
+    assert unbits(json.loads((tuning / "outcomes.json").read_text())["pfm/-/intercept/V1.0_R1.0_m10"]["escaped"],
+                  3) == played
 
 
 def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdict(study):

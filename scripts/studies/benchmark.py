@@ -5,12 +5,15 @@ results/benchmark/.
     python scripts/studies/benchmark.py                         # trains what is missing, then plays: many hours
     python scripts/studies/benchmark.py --strategies intercept --cells 50     # the target's cell first
     python scripts/studies/benchmark.py --report-only
+    python scripts/studies/benchmark.py --bank tuning --rows search mixture mixture_motion --seeds 1 --cells 50 \
+        --strategies intercept                                  # choosing between methods: the tuning bank
 
 Rows: PFM and the heading search (deployable planners); the oracle at its budgets (read from results/oracle/, never
 played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and IAC
 trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
 beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
-seed), ``jump_start`` and ``mixture``; and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
+seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
+``mixture_v1`` (trained on the V' = 1 cells only); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
 budget 20 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what
 it senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
 then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
@@ -54,11 +57,13 @@ LEARNED = {
     "finetune": ("finetune", "actor"),
     "jump_start": ("jump_start", "actor"),
     "mixture": ("mixture", "actor"),
+    "mixture_motion": ("mixture_motion", "actor"),
+    "mixture_v1": ("mixture_v1", "actor"),
     "oracle_distil": ("oracle_distil", "actor"),
 }
 #: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
-           "mixture": "study/mixture"}
+           "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1"}
 #: oracle_distil: the actor_alone run of its seed distilled again (scripts/distil.py), DAgger labelled by the oracle
 #: at budget 20 on the ten V' = 1 cells against the interceptors, 3 rounds of 200 episodes
 ORACLE_DISTIL = ["train.distil_teacher=oracle_20", "train.distil_rounds=3", "train.distil_episodes=200",
@@ -127,7 +132,7 @@ def env_kwargs(args, row: str, seed: int | None, strategy: str, cell: tuple) -> 
 
 
 def play(args, row: str, seed: int | None, strategy: str, cell: tuple, code: str) -> tuple[str, dict]:
-    """The outcomes of ``--episodes`` test-bank episodes of one (row, seed, strategy, cell), as bits."""
+    """The outcomes of the first ``--episodes`` episodes of ``--bank`` of one (row, seed, strategy, cell), as bits."""
     import torch
 
     from cep.agents.policies import PlannerPolicy, load_policy
@@ -139,7 +144,7 @@ def play(args, row: str, seed: int | None, strategy: str, cell: tuple, code: str
     else:
         policy = load_policy(find_run(args, row, seed), LEARNED[row][1])
     start = time.perf_counter()
-    seeds = list(range(named_bank("test"), named_bank("test") + args.episodes))
+    seeds = list(range(named_bank(args.bank), named_bank(args.bank) + args.episodes))
     episodes = run_episodes(env_kwargs(args, row, seed, strategy, cell), policy, seeds)
     return key(row, seed, strategy, cell), {
         "episodes": len(episodes), "escaped": bits([e.escaped for e in episodes]),
@@ -189,7 +194,7 @@ def oracle_ceiling() -> dict:
 
 def report(args, outcomes: dict) -> dict:
     """results/benchmark/benchmark.json and benchmark.md from every outcome played so far."""
-    ceiling, cells_out = oracle_ceiling(), []
+    ceiling, cells_out = oracle_ceiling() if args.bank == "test" else {}, []  # the oracle played the test bank
 
     def escapes(k: str) -> list[bool] | None:
         found = outcomes.get(k)
@@ -223,7 +228,7 @@ def report(args, outcomes: dict) -> dict:
                         entry["gap_closed"] = round((pct - best_pct) / gap, 3) if gap > 0 else None
                     cells_out.append(entry)
     args.out.mkdir(parents=True, exist_ok=True)
-    summary = {"bank": "test", "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
+    summary = {"bank": args.bank, "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
                                                                      "escape_pct": 85.0}, "cells": cells_out,
                "runs": {row: {str(s): str(find_run(args, row, s).relative_to(ROOT)) if find_run(
                    args, row, s).is_relative_to(ROOT) else find_run(args, row, s).name for s in args.seeds}
@@ -235,7 +240,7 @@ def report(args, outcomes: dict) -> dict:
 
 def markdown_report(args, found: list[dict], ceiling: dict) -> str:
     lines = ["# The strongest evader's benchmark", "",
-             f"Escape % on the first {args.episodes} test-bank episodes of each cell, per training seed; each row "
+             f"Escape % on the first {args.episodes} {args.bank}-bank episodes of each cell, per training seed; each row "
              "against the best deployable planner (PFM or the heading search) of its column and cell on the same "
              "episodes (McNemar's exact test, p < 0.05: above / tied / below); *gap closed*: (row - best planner) / "
              "(oracle - best planner), the oracle at its largest budget measured (results/oracle/, "
@@ -307,12 +312,17 @@ def main(argv=None) -> None:
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "benchmark")
     parser.add_argument("--reuse", type=Path, default=ROOT / "outputs" / "reproduce")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "benchmark")
+    parser.add_argument("--bank", choices=("test", "tuning"), default="test",
+                        help="the episodes played: the test bank's (the benchmark) or the tuning bank's (choosing "
+                             "between methods: --out defaults to results/benchmark/tuning)")
+    parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--no-train", action="store_true", help="play only the runs that exist")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args(argv)
     args.cells = CELLS if args.cells is None else [DEFAULT_CELL if m == 0 else (1.0, 1.0, m) for m in args.cells]
+    if args.out is None:
+        args.out = ROOT / "results" / "benchmark" / ("" if args.bank == "test" else "tuning")
     args.work, args.out, args.reuse = args.work.resolve(), args.out.resolve(), args.reuse.resolve()
     path = args.out / "outcomes.json"
     outcomes = json.loads(path.read_text()) if path.is_file() else {}

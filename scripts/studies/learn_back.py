@@ -1,16 +1,20 @@
-"""Pursuers that learn back: a fictitious-play loop of ``cep.train_pursuers`` and the evader retrained against them;
-writes results/learn_back/ and keeps the strongest pursuers as ``pursuit=strongest``.
+"""Pursuers that learn back: a fictitious-play loop of ``cep.train_pursuers`` and the evader retrained against every
+generation so far; writes results/learn_back/ and keeps the strongest pursuers as ``pursuit=strongest``.
 
-    python scripts/studies/learn_back.py                          # 3 generations of seed 0, about an hour of one core
+    python scripts/studies/learn_back.py                          # 3 generations of seed 1, about 1.5 h of one core
     python scripts/studies/learn_back.py --seeds 0 1 2 --generations 4
+    python scripts/studies/learn_back.py --pursuer-base none       # pursuers that learn from scratch, not a residual
     python scripts/studies/learn_back.py --report-only
 
-Generation 0's evader is ``study/actor_alone``'s run of the seed (its actor alone). Generation g >= 1: pursuers
-learn against evader g - 1 (one PPO policy shared by every pursuer, ``--pursuer-timesteps`` pursuer-steps, 50
-pursuers, V' = R' = 1), then evader g is SR2L retrained against them from evader g - 1's nets (``experiment=study/
-actor_alone pursuit=learned train.init_from=<evader g - 1>``, 100 episodes a Table 1 cell each and 2 DAgger rounds
-of 500 episodes: ``--train-override``). Every evader then plays every generation's pursuers
-and the intercepting ones on the same 1000 test-bank episodes of 50 pursuers, V' = R' = 1 (actor alone). A
+Generation 0's evader is the benchmark's run of ``--evader0`` (``study/mixture``, the best actor alone, by default)
+and the seed. Generation g >= 1: pursuers learn against evader g - 1 (one PPO policy shared by every pursuer,
+``--pursuer-timesteps`` pursuer-steps, 50 pursuers, V' = R' = 1), by default a residual on the interceptors
+(``learn.base=intercept learn.log_std_init=-1``: they start as the interceptors and learn a correction, so a
+generation is never the weak random policy PPO starts from); then evader g is SR2L retrained from evader g - 1's
+nets against a uniform mixture of the interceptors and pursuers 1..g (fictitious play: every past opponent stays in
+its training, ``experiment=study/actor_alone pursuit=mixture train.init_from=<evader g - 1>``, 100 episodes a Table 1
+cell each and 2 DAgger rounds of 500 episodes: ``--train-override``). Every evader then plays every generation's
+pursuers and the intercepting ones on the same 1000 test-bank episodes of 50 pursuers, V' = R' = 1 (actor alone). A
 generation's exploitability, each side's: how far the other side's best response moves the escape rate, the
 pursuers' (evader g - 1 against pursuers g - 1, or the interceptors for g = 1, minus against pursuers g) and the
 evader's (evader g minus evader g - 1, both against pursuers g). The strongest pursuers, those the evaders escape
@@ -40,10 +44,12 @@ CELL = ["pursuers=50", "ratios=v1_r1"]
 
 def evader_run(args, seed: int, g: int) -> Path:
     if g == 0:
+        name = f"{args.evader0}_seed{seed}"
         for folder in (ROOT / "outputs" / "benchmark" / "runs", ROOT / "results" / "paper" / "models"):
-            if (folder / f"actor_alone_seed{seed}" / "model.zip").is_file():
-                return folder / f"actor_alone_seed{seed}"
-        raise SystemExit(f"no study/actor_alone run of seed {seed}: train it (scripts/studies/benchmark.py)")
+            if (folder / name / "model.zip").is_file():
+                return folder / name
+        raise SystemExit(f"no {args.evader0} run of seed {seed}: train it (python scripts/studies/benchmark.py "
+                         f"--rows {args.evader0} --seeds {seed})")
     return args.work / f"seed{seed}" / f"evader_g{g}"
 
 
@@ -60,16 +66,26 @@ def train_generation(args, seed: int, g: int) -> None:
     pursuers, evader = pursuers_run(args, seed, g), evader_run(args, seed, g)
     if not trained(pursuers):
         shutil.rmtree(pursuers, ignore_errors=True)  # a PPO run has no checkpoints: an interrupted one starts again
+        residual = [] if args.pursuer_base == "none" else [f"learn.base={args.pursuer_base}",
+                                                            "learn.log_std_init=-1"]
         run(command("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
-                    f"learn.timesteps={args.pursuer_timesteps}", f"seed={seed}", *CELL, f"hydra.run.dir={pursuers}"))
+                    f"learn.timesteps={args.pursuer_timesteps}", *residual, f"seed={seed}", *CELL,
+                    f"hydra.run.dir={pursuers}"))
     if not trained(evader):
         if (evader / "checkpoints").is_dir():
             run(command("cep.train", f"resume={evader}"))
         else:
             run(command("cep.train", f"experiment={args.evader_experiment}", f"seed={seed}",
-                        f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=learned",
-                        f"pursuit.model={pursuers}", *args.train_override, "train.progress_bar=false",
-                        f"hydra.run.dir={evader}"))
+                        f"train.init_from={evader_run(args, seed, g - 1)}", "pursuit=mixture",
+                        f"pursuit.strategies={past_opponents(args, seed, g)}", *args.train_override,
+                        "train.progress_bar=false", f"hydra.run.dir={evader}"))
+
+
+def past_opponents(args, seed: int, g: int) -> str:
+    """Hydra's override of ``pursuit.strategies``: the interceptors and pursuers 1..g, each drawn as often."""
+    learned = [f"{{_target_:cep.agents.learned_pursuit.LearnedPursuit,model:'{pursuers_run(args, seed, k)}'}}"
+               for k in range(1, g + 1)]
+    return "[" + ",".join(["intercept", *learned]) + "]"
 
 
 def opponents(args, seed: int) -> dict[str, dict]:
@@ -180,7 +196,11 @@ def report(args, outcomes: dict) -> dict:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1])
+    parser.add_argument("--evader0", choices=("mixture", "actor_alone"), default="mixture",
+                        help="generation 0's evader: the benchmark's run of this row and the seed")
+    parser.add_argument("--pursuer-base", choices=("intercept", "none"), default="intercept",
+                        help="what the pursuers learn a residual on (none: a policy from scratch)")
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--pursuer-timesteps", type=int, default=1_000_000)
     parser.add_argument("--episodes", type=int, default=1000)

@@ -250,7 +250,8 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
         top = ceiling.get(TARGET)
         lines += ["## Interceptors, 50 pursuers, V' = R' = 1 (the target: an actor alone >= 85% on each seed)", "",
                   f"Oracle: {top['escape_pct']:g}% at budget {top['budget']} ({top['episodes']} episodes)."
-                  if top else "Oracle: not measured.", "",
+                  if top else "Oracle: not measured." if args.bank == "test" else
+                  "Oracle: measured on the test bank only (results/oracle/).", "",
                   *markdown_table(["row", "seed", "escape %", "best planner", "vs best planner", "p", "gap closed"],
                                   [[e["row"], "-" if e["seed"] is None else e["seed"], f"{e['escape_pct']:g}",
                                     f"{e['best_planner']} {e['best_planner_pct']:g}", e.get("verdict", "-"),

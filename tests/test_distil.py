@@ -1,6 +1,7 @@
 """The deployed policy copied into the actor after training (train.distil_rounds): the labeller's DAgger roles, a fit
 that moves only the actor's mean towards the teacher, same-seed equality, the run folder's two models, refusals."""
 
+import shutil
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -177,3 +178,43 @@ def test_a_planner_teaches_the_distillation_with_its_own_actions(smoke, tmp_path
     envs[0].reset(seed=cfg.train.distil_seed)
     first = PotentialField().action(envs[0].unwrapped.sensed)  # the first label is PFM's action at the first state
     np.testing.assert_array_equal(labels[0], first)
+
+
+def test_expert_iteration_distils_each_iterations_deployed_policy_and_keeps_the_validated_best(root, smoke,
+                                                                                              tmp_path):
+    from cep.runs.selection import SELECTION_FILE
+    from cep.runs.records import read_rows
+
+    once = train(smoke("train.episodes=2", *DISTIL), tmp_path / "once")
+    iterated = train(smoke("train.episodes=2", *DISTIL, "train.distil_iterations=3", "train.select_episodes=2"),
+                     tmp_path / "iterated")
+    run = tmp_path / "iterated"
+
+    def actor(path):
+        return load_policy(path, "actor").model.policy.actor.state_dict()
+    # iteration 1 is the distillation once; iteration 2 is scripts/distil.py on iteration 1's model, bit for bit
+    assert _same(actor(run / "model_distil_1.zip"), actor(tmp_path / "once" / "model.zip"))
+    (tmp_path / "first").mkdir()
+    for name in ("config.yaml", "model_distil_1.zip"):
+        shutil.copy(run / name, tmp_path / "first" / ("model.zip" if name.endswith(".zip") else name))
+    _script(root).distil_run(tmp_path / "first", tmp_path / "second", list(DISTIL))
+    assert _same(actor(run / "model_distil_2.zip"), actor(tmp_path / "second" / "model.zip"))
+    assert not _same(actor(run / "model_distil_2.zip"), actor(run / "model_distil_1.zip"))
+    rows = read_rows(run / "distil_selection" / SELECTION_FILE)
+    info = iterated["train"]["distil"]
+    assert [r["episode"] for r in rows] == [1, 2, 3] and len(info["iterations"]) == 3
+    best = max(rows, key=lambda r: (r["escape_rate"], r["mean_reward_per_step"]))  # the earliest of the best
+    assert info["selected_iteration"] == best["episode"]
+    assert _same(actor(run / "model.zip"), actor(run / f"model_distil_{best['episode']}.zip"))
+    assert once["train"]["num_timesteps"] == iterated["train"]["num_timesteps"]
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (("train.distil_iterations=0",), r"train.distil_iterations=0: must be an integer in \[1, 20\]"),
+    (("train.distil_iterations=2", "train.distil_rounds=0"), r"train.distil_iterations=2: iterates a distillation"),
+    (("train.distil_iterations=2", "train.distil_rounds=1", "train.distil_teacher=pfm"),
+     r"train.distil_iterations=2: .*train.distil_teacher=deployed"),
+])
+def test_bad_iterations_are_refused_by_name(smoke, overrides, message):
+    with pytest.raises(ConfigError, match=message):
+        smoke(*overrides)

@@ -45,7 +45,7 @@ PAPER_PURSUIT = {"_target_": "cep.sim.pursuit.PaperPursuit"}
 TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: the distillation's limits (train.distil_*): enough for any use measured (4 rounds of 500 episodes, 10 epochs), not
 #: a run of days by a typo
-MAX_DISTIL_ROUNDS, MAX_DISTIL_EPISODES, MAX_DISTIL_EPOCHS = 100, 100_000, 1000
+MAX_DISTIL_ROUNDS, MAX_DISTIL_EPISODES, MAX_DISTIL_EPOCHS, MAX_DISTIL_ITERATIONS = 100, 100_000, 1000, 20
 DISTIL_LOSSES = ("mse", "direction")
 
 
@@ -221,6 +221,11 @@ class TrainConfig:
     # with its _target_ (e.g. the oracle, which plans on the true simulator: privileged, while the actor it teaches
     # plays from what it senses)
     distil_teacher: Any = "deployed"
+    # expert iteration (beyond the paper): the distillation run this many times, each one's teacher the deployed
+    # policy of the model the one before distilled (the scaffold improving the improved actor); with more than one,
+    # every iteration's actor alone plays the validation's bank (train.select_episodes a cell of select_cells, on
+    # select_seed) and the best becomes model.zip. In [1, 20]; 1: the distillation once
+    distil_iterations: int = 1
     # fine-tuning (beyond the paper): a trained run folder (or its model.zip) whose networks, their optimisers and
     # entropy coefficient start a fresh run (its replay buffer does not; read when the run starts, not on resume or
     # evaluation); its observation and nets must be this run's. null: fresh networks
@@ -256,6 +261,11 @@ class TrainConfig:
         checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
         if self.distil_teacher != "deployed":
             self.teacher_planner()
+        checks.integer("train.distil_iterations", self.distil_iterations, low=1, high=MAX_DISTIL_ITERATIONS)
+        if self.distil_iterations > 1:
+            checks.require(self.distil_rounds > 0 and self.distil_teacher == "deployed", "train.distil_iterations",
+                           self.distil_iterations, "iterates a distillation of the deployed policy: it needs "
+                           "train.distil_rounds > 0 and train.distil_teacher=deployed")
         checks.require(self.init_from is None or isinstance(self.init_from, str), "train.init_from", self.init_from,
                        "must be a run folder or a model .zip file")
         checks.integer("train.distil_seed", self.distil_seed, low=0,
@@ -487,7 +497,7 @@ class _RunBanks:
         learned = [(training_bank(run.seed, train.episodes + train.n_envs),
                     "the run would be judged on episodes it trained on"),
                    (Bank("validations", "train.select_seed", train.select_seed,
-                         train.select_episodes if train.select_every else 0),
+                         train.select_episodes if train.select_every or train.distil_iterations > 1 else 0),
                     "a model chosen on its test episodes would be judged on them"),
                    (Bank("distillation's episodes", "train.distil_seed", train.distil_seed,
                          train.distil_rounds * train.distil_episodes),

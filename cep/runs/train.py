@@ -47,10 +47,10 @@ from cep.runs.config import ConfigError, TrainRun, dotted_get
 from cep.runs.start_up import check_environment
 from cep.runs.curve import training_curve
 from cep.runs.evaluate import describe, evaluate_policy
-from cep.runs.records import copy_file, save_model, sha256_file, write_json
+from cep.runs.records import copy_file, read_rows, save_model, sha256_file, write_json
 from cep.runs.run_files import load_run_config, save_run_config
 from cep.runs.paper import table1_cells
-from cep.runs.selection import LAST_MODEL, SELECTED_MODEL, Selection
+from cep.runs.selection import LAST_MODEL, SELECTED_MODEL, SELECTION_FILE, Selection
 from cep.runs.shaping import CapturePenalty, CellMixture, EpisodeStarts, TrainingStarts, capture_penalty_function
 
 log = logging.getLogger("cep.train")
@@ -60,6 +60,8 @@ log = logging.getLogger("cep.train")
 BEFORE_DISTIL = "model_before_distil.zip"
 #: in the run folder with train.distil_rounds: the distillation's completed rounds, then its record (DONE.json)
 DISTIL_DIR = "distil"
+#: in the run folder with train.distil_iterations > 1: each iteration's validation and the best one's model
+DISTIL_SELECTION = "distil_selection"
 
 
 class Interrupted(Exception):
@@ -331,18 +333,51 @@ def _distil(model, cfg: TrainRun, run_dir: Path) -> tuple:
     """The trained model's deployed policy (``model_before_distil.zip``, the teacher) copied into its actor
     (train.distil_rounds), each round sealed in ``distil/`` so that a resumed run goes on after the last one; the
     distilled model becomes ``model.zip``, and ``distil/DONE.json`` records it (the rounds' labels are then
-    dropped). Returns the distilled model and what the distillation did."""
+    dropped). Returns the distilled model and what the distillation did. With ``train.distil_iterations`` = n > 1,
+    iteration k (``distil/``, then ``distil_2/`` ...) distils the deployed policy of iteration k - 1's model
+    (``model_distil_<k>.zip``), each model's actor alone is validated (``distil_selection/``) and the best is
+    copied to ``model.zip``."""
+    n = cfg.train.distil_iterations
+    if n == 1:
+        return _distil_once(model, run_dir / BEFORE_DISTIL, run_dir / "model.zip", run_dir / DISTIL_DIR, cfg)
+    folder = run_dir / DISTIL_SELECTION
+    folder.mkdir(exist_ok=True)
+    selection = Selection(cfg, folder, read_rows(folder / SELECTION_FILE) if (folder / SELECTION_FILE).is_file()
+                          else [])
+    teacher, iterations = run_dir / BEFORE_DISTIL, []
+    for k in range(1, n + 1):
+        student = model if k == 1 else model_class(cfg).load(teacher, device=cfg.device)  # as scripts/distil.py
+        target = run_dir / f"model_distil_{k}.zip"
+        model, info = _distil_once(student, teacher, target, run_dir / (DISTIL_DIR if k == 1 else
+                                                                       f"{DISTIL_DIR}_{k}"), cfg)
+        if not selection.validated(k):
+            row = selection.validate(model, k)
+            log.info("distillation iteration %d of %d: the actor alone escapes %.3f of the validation", k, n,
+                     row["escape_rate"])
+        iterations.append(info)
+        teacher = target
+    best = selection.best
+    shutil.copyfile(folder / SELECTED_MODEL, run_dir / "model.zip")
+    log.info("expert iteration: iteration %d of %d kept as model.zip", best["episode"], n)
+    return model_class(cfg).load(run_dir / "model.zip", device=cfg.device), {
+        **iterations[-1], "iterations": iterations, "selected_iteration": int(best["episode"]),
+        "validation": [dict(row) for row in selection.rows]}
+
+
+def _distil_once(model, teacher_zip: Path, target: Path, progress: Path, cfg: TrainRun) -> tuple:
+    """One distillation of ``teacher_zip``'s deployed policy into ``model``'s actor, resumable in ``progress``;
+    the distilled model is saved as ``target``."""
     from cep.runs.distil import distil_deployed
 
-    progress, done = run_dir / DISTIL_DIR, run_dir / DISTIL_DIR / "DONE.json"
-    if done.is_file() and (run_dir / "model.zip").is_file():
+    done = progress / "DONE.json"
+    if done.is_file() and target.is_file():
         record = json.loads(done.read_text())
-        if record["model_sha256"] == sha256_file(run_dir / "model.zip"):  # distilled before an interruption
-            return model_class(cfg).load(run_dir / "model.zip", device=cfg.device), record["info"]
-    teacher = model_class(cfg).load(run_dir / BEFORE_DISTIL, device=cfg.device)
+        if record["model_sha256"] == sha256_file(target):  # distilled before an interruption
+            return model_class(cfg).load(target, device=cfg.device), record["info"]
+    teacher = model_class(cfg).load(teacher_zip, device=cfg.device)
     info = distil_deployed(model, teacher, cfg, progress)
-    save_model(model, run_dir / "model.zip")
-    write_json({"info": info, "model_sha256": sha256_file(run_dir / "model.zip")}, done)
+    save_model(model, target)
+    write_json({"info": info, "model_sha256": sha256_file(target)}, done)
     for folder in progress.glob("round_*"):
         shutil.rmtree(folder, ignore_errors=True)
     log.info("distilled the deployed policy into the actor: %d rounds, %d labelled states, mse %.4f (%.0f s)",

@@ -9,7 +9,7 @@ generation so far; writes results/learn_back/ and keeps the strongest pursuers a
 Generation 0's evader is the benchmark's run of ``--evader0`` (``study/mixture``, the best actor alone, by default)
 and the seed. Generation g >= 1: pursuers learn against evader g - 1 (one PPO policy shared by every pursuer,
 ``--pursuer-timesteps`` pursuer-steps, 50 pursuers, V' = R' = 1), by default a residual on the interceptors
-(``learn.base=intercept learn.log_std_init=-1``: they start as the interceptors and learn a correction, so a
+(``learn.base=intercept`` and RESIDUAL's settings: they start as the interceptors and learn a correction, so a
 generation is never the weak random policy PPO starts from); then evader g is SR2L retrained from evader g - 1's
 nets against a uniform mixture of the interceptors and pursuers 1..g (fictitious play: every past opponent stays in
 its training, ``experiment=study/actor_alone pursuit=mixture train.init_from=<evader g - 1>``, 100 episodes a Table 1
@@ -40,6 +40,9 @@ ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run fr
 run = runner(ROOT)
 
 CELL = ["pursuers=50", "ratios=v1_r1"]
+#: residual pursuers' settings, chosen on the tuning bank (docs/results/learn-back.md): a smaller starting noise than
+#: PPO's (a standard deviation of 0.37 Vp_max, not 1) and the capture and escape rewards alone (no closing shaping)
+RESIDUAL = ["learn.log_std_init=-1", "learn.closing_weight=0"]
 
 
 def evader_run(args, seed: int, g: int) -> Path:
@@ -66,8 +69,7 @@ def train_generation(args, seed: int, g: int) -> None:
     pursuers, evader = pursuers_run(args, seed, g), evader_run(args, seed, g)
     if not trained(pursuers):
         shutil.rmtree(pursuers, ignore_errors=True)  # a PPO run has no checkpoints: an interrupted one starts again
-        residual = [] if args.pursuer_base == "none" else [f"learn.base={args.pursuer_base}",
-                                                            "learn.log_std_init=-1"]
+        residual = [] if args.pursuer_base == "none" else [f"learn.base={args.pursuer_base}", *RESIDUAL]
         run(command("cep.train_pursuers", f"learn.evader_model={evader_run(args, seed, g - 1)}", "eval.policy=actor",
                     f"learn.timesteps={args.pursuer_timesteps}", *residual, f"seed={seed}", *CELL,
                     f"hydra.run.dir={pursuers}"))
@@ -202,7 +204,7 @@ def main(argv=None) -> None:
     parser.add_argument("--pursuer-base", choices=("intercept", "none"), default="intercept",
                         help="what the pursuers learn a residual on (none: a policy from scratch)")
     parser.add_argument("--generations", type=int, default=3)
-    parser.add_argument("--pursuer-timesteps", type=int, default=1_000_000)
+    parser.add_argument("--pursuer-timesteps", type=int, default=3_000_000)
     parser.add_argument("--episodes", type=int, default=1000)
     parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "learn_back")
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "learn_back")

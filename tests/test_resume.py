@@ -116,6 +116,29 @@ def test_a_distillation_resumed_after_its_last_completed_round_ends_as_the_unint
         fingerprint(SR2L.load(tmp_path / "whole" / "model.zip"))["policy"]
 
 
+def test_expert_iteration_resumed_after_its_first_iteration_ends_as_the_uninterrupted_one(tmp_path, smoke):
+    from cep.runs.train import DISTIL_SELECTION
+
+    cfg = smoke("train.distil_rounds=1", "train.distil_episodes=2", "train.distil_epochs=1",
+                "train.distil_iterations=3", "train.select_episodes=1")
+    whole = train(cfg, tmp_path / "whole")
+    # a crash during iteration 2: iteration 1 distilled and validated, nothing of iteration 2 kept
+    crashed = tmp_path / "crashed"
+    shutil.copytree(tmp_path / "whole", crashed)
+    for name in ("metrics.json", "model.zip", "model_distil_2.zip", "model_distil_3.zip"):
+        (crashed / name).unlink()
+    for name in (f"{DISTIL_DIR}_2", f"{DISTIL_DIR}_3"):
+        shutil.rmtree(crashed / name)
+    rows = (crashed / DISTIL_SELECTION / "selection.csv").read_text().splitlines()
+    (crashed / DISTIL_SELECTION / "selection.csv").write_text("\n".join(rows[:2]) + "\n")  # its header, iteration 1
+    resumed = train(cfg, crashed)
+    assert resumed["metrics"] == whole["metrics"]
+    assert resumed["train"]["distil"]["validation"] == whole["train"]["distil"]["validation"]
+    for name in ("model.zip", "model_distil_2.zip", "model_distil_3.zip"):
+        assert fingerprint(SR2L.load(crashed / name))["policy"] == fingerprint(SR2L.load(tmp_path / "whole" / name))[
+            "policy"]
+
+
 def replace_rounds(cfg, rounds):
     from dataclasses import replace
 

@@ -13,7 +13,8 @@ played here: its own study plays it, on the first episodes of the same banks); S
 trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
 beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
 seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
-``mixture_v1`` (trained on the V' = 1 cells only); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
+``mixture_v1`` (trained on the V' = 1 cells only) and ``mixture_iterated`` (expert iteration: five distillations, each
+taught by the deployed policy of the one before, the validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
 budget 20 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what
 it senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
 then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
@@ -59,11 +60,13 @@ LEARNED = {
     "mixture": ("mixture", "actor"),
     "mixture_motion": ("mixture_motion", "actor"),
     "mixture_v1": ("mixture_v1", "actor"),
+    "mixture_iterated": ("mixture_iterated", "actor"),
     "oracle_distil": ("oracle_distil", "actor"),
 }
 #: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
-           "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1"}
+           "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1",
+           "mixture_iterated": "study/mixture_iterated"}
 #: oracle_distil: the actor_alone run of its seed distilled again (scripts/distil.py), DAgger labelled by the oracle
 #: at budget 20 on the ten V' = 1 cells against the interceptors, 3 rounds of 200 episodes
 ORACLE_DISTIL = ["train.distil_teacher=oracle_20", "train.distil_rounds=3", "train.distil_episodes=200",

@@ -170,7 +170,7 @@ def test_the_strategies_by_name_are_the_config_groups_and_each_builds_its_class(
 
     from cep.runs.groups import CONF_DIR, group_options
 
-    assert set(group_options("pursuit")) == {*STRATEGIES, "learned", "strongest"}  # the last two: learned pursuers
+    assert set(group_options("pursuit")) == {*STRATEGIES, "learned", "strongest", "strongest_plain"}  # learned ones
     for name, cls in STRATEGIES.items():
         target = OmegaConf.load(CONF_DIR / "pursuit" / f"{name}.yaml")["_target_"]
         assert target == f"{cls.__module__}.{cls.__name__}"
@@ -203,12 +203,13 @@ def test_a_mixture_plays_one_member_per_episode_fixed_by_the_seed_and_commands_a
         Mixture(strategies=("paper", "noone"))
 
 
-def test_the_strongest_learned_pursuers_are_a_strategy_by_name(compose):
+@pytest.mark.parametrize("name", ["strongest", "strongest_plain"])
+def test_the_strongest_learned_pursuers_are_a_strategy_by_name(compose, name):
     from cep.agents.learned_pursuit import LearnedPursuit
     from cep.sim.env import ConfinementEscapeEnv
 
-    env = ConfinementEscapeEnv(**compose("pursuit=strongest", "pursuers=10").env_kwargs())
-    assert isinstance(env.pursuit, LearnedPursuit) and env.pursuit.name == "strongest"
+    env = ConfinementEscapeEnv(**compose(f"pursuit={name}", "pursuers=10").env_kwargs())
+    assert isinstance(env.pursuit, LearnedPursuit) and env.pursuit.name == name
     env.reset(seed=0)
     before = env.pursuer_positions.copy()
     env.step(PotentialField().action(env.sensed))

@@ -4,6 +4,7 @@ generation so far; writes results/learn_back/ and keeps the strongest pursuers a
     python scripts/studies/learn_back.py                          # 3 generations of seed 1, about 1.5 h of one core
     python scripts/studies/learn_back.py --seeds 0 1 2 --generations 4
     python scripts/studies/learn_back.py --pursuer-base none       # pursuers that learn from scratch, not a residual
+    python scripts/studies/learn_back.py --screen                  # RESIDUAL's settings chosen on the tuning bank
     python scripts/studies/learn_back.py --report-only
 
 Generation 0's evader is the benchmark's run of ``--evader0`` (``study/mixture``, the best actor alone, by default)
@@ -43,6 +44,10 @@ CELL = ["pursuers=50", "ratios=v1_r1"]
 #: residual pursuers' settings, chosen on the tuning bank (docs/results/learn-back.md): a smaller starting noise than
 #: PPO's (a standard deviation of 0.37 Vp_max, not 1) and the capture and escape rewards alone (no closing shaping)
 RESIDUAL = ["learn.log_std_init=-1", "learn.closing_weight=0"]
+#: the settings ``--screen`` compares (RESIDUAL's closing weight and the default --pursuer-timesteps come from it)
+SCREEN = {"closing 0.1, 1M steps": ["learn.closing_weight=0.1", "learn.timesteps=1000000"],
+          "closing 0, 1M steps": ["learn.closing_weight=0", "learn.timesteps=1000000"],
+          "closing 0, 3M steps": ["learn.closing_weight=0", "learn.timesteps=3000000"]}
 
 
 def evader_run(args, seed: int, g: int) -> Path:
@@ -99,8 +104,8 @@ def opponents(args, seed: int) -> dict[str, dict]:
     return found
 
 
-def play(evader: Path, pursuit: dict, episodes: int) -> list[bool]:
-    """The evader's actor alone against ``pursuit`` on the first test-bank episodes of 50 pursuers, V' = R' = 1."""
+def play(evader: Path, pursuit: dict, episodes: int, bank: str = "test") -> list[bool]:
+    """The evader's actor alone against ``pursuit`` on the first episodes of ``bank``, 50 pursuers, V' = R' = 1."""
     from dataclasses import replace
 
     import torch
@@ -111,7 +116,7 @@ def play(evader: Path, pursuit: dict, episodes: int) -> list[bool]:
 
     torch.set_num_threads(1)
     cfg = replace(load_run_config(evader), pursuers=50, speed_ratio=1.0, sensing_ratio=1.0, pursuit=pursuit)
-    seeds = list(range(named_bank("test"), named_bank("test") + episodes))
+    seeds = list(range(named_bank(bank), named_bank(bank) + episodes))
     return [e.escaped for e in run_episodes(cfg.env_kwargs(), load_policy(evader, "actor"), seeds)]
 
 
@@ -196,6 +201,36 @@ def report(args, outcomes: dict) -> dict:
     return summary
 
 
+def screen(args, seed: int) -> dict:
+    """RESIDUAL's choice (``--screen``): generation 1's residual pursuers under each of SCREEN's settings, against
+    generation 0's evader, scored by cep.train_pursuers' own evaluation (the evader's escape on the first 200
+    tuning-bank episodes), beside the interceptors on the same episodes; writes screen.json and screen.md."""
+    evader, rows, found = evader_run(args, seed, 0), [], {}
+    learned_on = None
+    for name, settings in SCREEN.items():
+        folder = args.work / f"seed{seed}" / "screen" / name.replace(" ", "_").replace(",", "")
+        if not trained(folder):
+            run(command("cep.train_pursuers", f"learn.evader_model={evader}", "eval.policy=actor",
+                        f"learn.base={args.pursuer_base}", "learn.log_std_init=-1", *settings, f"seed={seed}", *CELL,
+                        f"hydra.run.dir={folder}"))
+        metrics = json.loads((folder / "metrics.json").read_text())["against_learned"]
+        learned_on = metrics["seed_bank"]["episodes"]
+        found[name] = round(100 * metrics["metrics"]["escape_rate"], 2)
+    base = play(evader, {"_target_": "cep.sim.pursuit.Intercept"}, learned_on, bank="tuning")
+    found[f"the interceptors ({args.pursuer_base})"] = round(100 * sum(base) / len(base), 2)
+    rows = [[name, f"{pct:g}"] for name, pct in found.items()]
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_json({"seed": seed, "evader": evader.name, "episodes": learned_on, "bank": "tuning",
+                "escape_pct": found}, args.out / "screen.json")
+    (args.out / "screen.md").write_text("\n".join([
+        "# Residual pursuers' settings, on the tuning bank", "",
+        f"Generation 1's pursuers (a residual on {args.pursuer_base}, learn.log_std_init=-1) against generation 0's "
+        f"evader ({evader.name}, its actor alone): its escape % on the first {learned_on} tuning-bank episodes of "
+        "50 pursuers, V' = R' = 1 (lower: stronger pursuers).", "",
+        *markdown_table(["pursuers", "escape %"], rows), ""]))
+    return found
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seeds", type=int, nargs="+", default=[1])
@@ -211,11 +246,19 @@ def main(argv=None) -> None:
     parser.add_argument("--evader-experiment", default="study/actor_alone")
     parser.add_argument("--train-override", nargs="*", default=["train.episodes=100", "train.distil_rounds=2"],
                         metavar="KEY=VALUE", help="the evader's budget (default: 100 SR2L episodes, 2 DAgger rounds)")
+    parser.add_argument("--screen", action="store_true", help="compare the residual pursuers' settings (SCREEN) on "
+                        "the tuning bank for the first seed, then stop")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args(argv)
+    if args.screen and args.pursuer_base == "none":
+        parser.error("--screen compares residual pursuers: give --pursuer-base intercept")
     args.work, args.out = args.work.resolve(), args.out.resolve()
     path = args.out / "outcomes.json"
     outcomes = json.loads(path.read_text()) if path.is_file() else {}
+    if args.screen:
+        screen(args, args.seeds[0])
+        print((args.out / "screen.md").read_text())
+        return
     if not args.report_only:
         for seed in args.seeds:
             for g in range(1, args.generations + 1):

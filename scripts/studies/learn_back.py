@@ -204,7 +204,7 @@ def report(args, outcomes: dict) -> dict:
 def screen(args, seed: int) -> dict:
     """RESIDUAL's choice (``--screen``): generation 1's residual pursuers under each of SCREEN's settings, against
     generation 0's evader, scored by cep.train_pursuers' own evaluation (the evader's escape on the first 200
-    tuning-bank episodes), beside the interceptors on the same episodes; writes screen.json and screen.md."""
+    tuning-bank episodes), beside the interceptors on the same episodes; writes screen.md."""
     evader, rows, found = evader_run(args, seed, 0), [], {}
     learned_on = None
     for name, settings in SCREEN.items():
@@ -220,8 +220,6 @@ def screen(args, seed: int) -> dict:
     found[f"the interceptors ({args.pursuer_base})"] = round(100 * sum(base) / len(base), 2)
     rows = [[name, f"{pct:g}"] for name, pct in found.items()]
     args.out.mkdir(parents=True, exist_ok=True)
-    write_json({"seed": seed, "evader": evader.name, "episodes": learned_on, "bank": "tuning",
-                "escape_pct": found}, args.out / "screen.json")
     (args.out / "screen.md").write_text("\n".join([
         "# Residual pursuers' settings, on the tuning bank", "",
         f"Generation 1's pursuers (a residual on {args.pursuer_base}, learn.log_std_init=-1) against generation 0's "

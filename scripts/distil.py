@@ -14,6 +14,7 @@ import argparse
 import json
 import shutil
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from cep.runs.config import ConfigError
@@ -34,6 +35,7 @@ def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:
     cfg = load_run_config(run)
     if "train.distil_rounds" not in (item.partition("=")[0] for item in overrides):
         overrides = ["train.distil_rounds=4", *overrides]  # the script's default, whatever the run's own
+    cfg = replace(cfg, train=replace(cfg.train, distil_iterations=1))  # one distillation, whatever the run's own
     cfg = with_overrides(cfg, overrides, KEYS)
     zip_path = model_path(run)
     if saved_agent(zip_path) != "sr2l":

@@ -12,6 +12,7 @@ from cep.agents.policies import DeployedSR2L, deterministic_actions, load_policy
 from cep.agents.sr2l import SR2L
 from cep.runs.config import ConfigError
 from cep.runs.distil import Labeller, action_loss, distil_deployed
+from cep.runs.records import sha256_file
 from cep.runs.train import BEFORE_DISTIL, build_model, make_vec_env, train
 
 DISTIL = ("train.distil_rounds=2", "train.distil_episodes=3", "train.distil_epochs=20", "train.distil_lr=1e-3")
@@ -218,3 +219,27 @@ def test_expert_iteration_distils_each_iterations_deployed_policy_and_keeps_the_
 def test_bad_iterations_are_refused_by_name(smoke, overrides, message):
     with pytest.raises(ConfigError, match=message):
         smoke(*overrides)
+
+
+def test_a_distillation_of_another_teacher_is_not_taken_for_done(smoke, tmp_path):
+    from cep.runs.train import _distil_once
+
+    cfg = smoke("train.episodes=2", *DISTIL)
+    train(cfg, tmp_path / "run")
+    run = tmp_path / "run"
+    first, again = run / BEFORE_DISTIL, run / "model.zip"  # two different teachers
+
+    def once(teacher, target):
+        return _distil_once(SR2L.load(first, device="cpu"), teacher, target, tmp_path / "progress", cfg)
+    assert once(first, tmp_path / "a.zip")[2]  # distilled now
+    assert not once(first, tmp_path / "a.zip")[2]  # found done
+    assert once(again, tmp_path / "a.zip")[2]  # another teacher (a resume that trained further): distilled again
+    assert (tmp_path / "progress" / "TEACHER.sha256").read_text() == sha256_file(again)
+
+
+def test_the_script_distils_an_iterated_run_once_with_any_teacher(root, smoke, run_folder, tmp_path):
+    from cep.runs.run_files import load_run_config
+
+    run = run_folder(smoke("train.distil_rounds=1", "train.distil_iterations=3"), tmp_path / "run")
+    _script(root).distil_run(run, tmp_path / "out", ["train.distil_episodes=2", "train.distil_teacher=pfm"])
+    assert load_run_config(tmp_path / "out").train.distil_iterations == 1

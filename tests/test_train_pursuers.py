@@ -201,3 +201,15 @@ def test_a_residual_base_is_checked_by_name(residual, compose_pursuers):
     with pytest.raises(ValueError, match="^base=paper: the model learned a residual on intercept"):
         LearnedPursuit(str(residual), base="paper")
     assert LearnedPursuit(str(residual / "model.zip"), base="intercept").base_name == "intercept"
+
+
+def test_a_plain_policy_is_not_played_as_a_residual_and_each_env_keeps_its_own_base(learned, residual):
+    import copy
+
+    from cep.agents.learned_pursuit import LearnedPursuit
+
+    with pytest.raises(ValueError, match="^base=intercept: the model learned velocities, not a residual"):
+        LearnedPursuit(str(learned[0]), base="intercept")
+    strategy = LearnedPursuit(str(residual))
+    twin = copy.deepcopy(strategy)
+    assert twin.base is not strategy.base and twin.zip == strategy.zip and twin.base_name == "intercept"

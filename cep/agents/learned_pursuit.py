@@ -4,6 +4,7 @@ shared). ``pursuit=learned pursuit.model=<run folder>`` plays it in any cep comm
 
 from __future__ import annotations
 
+import copy
 import functools
 from pathlib import Path
 
@@ -22,6 +23,10 @@ def _load(path: str, *version: int) -> object:
     model = PPO.load(path, device="cpu")
     model.policy.set_training_mode(False)  # as PPO.predict sets it on every call
     return model
+
+
+def has_run_config(model: Path) -> bool:
+    return ((model if model.is_dir() else model.parent) / "config.yaml").is_file()
 
 
 def trained_base(model: Path) -> str | None:
@@ -48,8 +53,10 @@ class LearnedPursuit:
         if not self.zip.is_file():
             raise ValueError(f"model={model}: neither a run folder of cep.train_pursuers nor its model.zip")
         trained_on = trained_base(path)
-        if base is not None and trained_on is not None and base != trained_on:
-            raise ValueError(f"base={base}: the model learned a residual on {trained_on} (its run's learn.base)")
+        if base is not None and has_run_config(path) and base != trained_on:
+            raise ValueError(f"base={base}: the model learned "
+                             f"{'a residual on ' + trained_on if trained_on else 'velocities, not a residual'} "
+                             "(its run's learn.base)")
         self.base_name = base if base is not None else trained_on
         self.base = None if self.base_name is None else pursuit_strategy(self.base_name)
         self.pursuer_rays, self.name = int(pursuer_rays), name
@@ -60,8 +67,10 @@ class LearnedPursuit:
         self._directions = ray_directions(self.pursuer_rays)
         self._model = None
 
-    def __deepcopy__(self, memo):  # the env keeps its own copy of a strategy: the policy is only read, so shared
-        return self
+    def __deepcopy__(self, memo):  # the env keeps its own copy of a strategy: the policy is only read, so shared;
+        clone = copy.copy(self)      # a base strategy may keep an episode's state (Guard's stations): its own copy
+        clone.base = copy.deepcopy(self.base, memo)
+        return clone
 
     def __getstate__(self) -> dict:  # pickled (to a worker process): the file, not the loaded policy
         return {**self.__dict__, "_model": None}

@@ -76,5 +76,6 @@ class PursuersRun(Config):
         if key.startswith("agent.") or key == "agent":
             return "cep.train_pursuers trains the pursuers: the evader is the planner or learn.evader_model"
         if key.startswith("pursuit"):
-            return "cep.train_pursuers trains every pursuer: it follows no pursuit strategy"
+            return ("cep.train_pursuers trains every pursuer: it follows no pursuit strategy (learn.base names the "
+                    "one a residual is learned on)")
         return super().ignored(key)

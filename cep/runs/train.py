@@ -334,12 +334,12 @@ def _distil(model, cfg: TrainRun, run_dir: Path) -> tuple:
     (train.distil_rounds), each round sealed in ``distil/`` so that a resumed run goes on after the last one; the
     distilled model becomes ``model.zip``, and ``distil/DONE.json`` records it (the rounds' labels are then
     dropped). Returns the distilled model and what the distillation did. With ``train.distil_iterations`` = n > 1,
-    iteration k (``distil/``, then ``distil_2/`` ...) distils the deployed policy of iteration k - 1's model
-    (``model_distil_<k>.zip``), each model's actor alone is validated (``distil_selection/``) and the best is
-    copied to ``model.zip``."""
+    iteration k (in ``distil/``, then ``distil_2/`` ...) distils the deployed policy of the model iteration k - 1
+    made (``model_distil_<k-1>.zip``; the trained model for k = 1) into ``model_distil_<k>.zip``, each iteration's
+    actor alone is validated (``distil_selection/``) and the best is copied to ``model.zip``."""
     n = cfg.train.distil_iterations
     if n == 1:
-        return _distil_once(model, run_dir / BEFORE_DISTIL, run_dir / "model.zip", run_dir / DISTIL_DIR, cfg)
+        return _distil_once(model, run_dir / BEFORE_DISTIL, run_dir / "model.zip", run_dir / DISTIL_DIR, cfg)[:2]
     folder = run_dir / DISTIL_SELECTION
     folder.mkdir(exist_ok=True)
     selection = Selection(cfg, folder, read_rows(folder / SELECTION_FILE) if (folder / SELECTION_FILE).is_file()
@@ -348,41 +348,50 @@ def _distil(model, cfg: TrainRun, run_dir: Path) -> tuple:
     for k in range(1, n + 1):
         student = model if k == 1 else model_class(cfg).load(teacher, device=cfg.device)  # as scripts/distil.py
         target = run_dir / f"model_distil_{k}.zip"
-        model, info = _distil_once(student, teacher, target, run_dir / (DISTIL_DIR if k == 1 else
-                                                                       f"{DISTIL_DIR}_{k}"), cfg)
+        model, info, fresh = _distil_once(student, teacher, target, run_dir / (DISTIL_DIR if k == 1 else
+                                                                              f"{DISTIL_DIR}_{k}"), cfg)
+        if fresh and any(row["episode"] >= k for row in selection.rows):  # validations of models made again
+            selection.rows = [row for row in selection.rows if row["episode"] < k]
+            if selection.best is not None:
+                copy_file(run_dir / f"model_distil_{selection.best['episode']}.zip", folder / SELECTED_MODEL)
         if not selection.validated(k):
             row = selection.validate(model, k)
             log.info("distillation iteration %d of %d: the actor alone escapes %.3f of the validation", k, n,
                      row["escape_rate"])
         iterations.append(info)
         teacher = target
-    best = selection.best
-    shutil.copyfile(folder / SELECTED_MODEL, run_dir / "model.zip")
-    log.info("expert iteration: iteration %d of %d kept as model.zip", best["episode"], n)
+    best = int(selection.best["episode"])
+    copy_file(folder / SELECTED_MODEL, run_dir / "model.zip")
+    log.info("expert iteration: iteration %d of %d kept as model.zip", best, n)
     return model_class(cfg).load(run_dir / "model.zip", device=cfg.device), {
-        **iterations[-1], "iterations": iterations, "selected_iteration": int(best["episode"]),
-        "validation": [dict(row) for row in selection.rows]}
+        **iterations[best - 1], "wall_s": round(sum(i["wall_s"] for i in iterations), 2), "iterations": iterations,
+        "selected_iteration": best, "validation": [dict(row) for row in selection.rows]}
 
 
 def _distil_once(model, teacher_zip: Path, target: Path, progress: Path, cfg: TrainRun) -> tuple:
     """One distillation of ``teacher_zip``'s deployed policy into ``model``'s actor, resumable in ``progress``;
-    the distilled model is saved as ``target``."""
+    the distilled model is saved as ``target``. Returns it, what the distillation did and whether it ran now (not
+    found done). Rounds or a result of another teacher (a resume that trained further) are not reused."""
     from cep.runs.distil import distil_deployed
 
-    done = progress / "DONE.json"
+    done, stamp, teacher_sha = progress / "DONE.json", progress / "TEACHER.sha256", sha256_file(teacher_zip)
+    if stamp.is_file() and stamp.read_text() != teacher_sha:
+        shutil.rmtree(progress)
     if done.is_file() and target.is_file():
         record = json.loads(done.read_text())
-        if record["model_sha256"] == sha256_file(target):  # distilled before an interruption
-            return model_class(cfg).load(target, device=cfg.device), record["info"]
+        if record["model_sha256"] == sha256_file(target) and record.get("teacher_sha256", teacher_sha) == teacher_sha:
+            return model_class(cfg).load(target, device=cfg.device), record["info"], False  # done before a stop
+    progress.mkdir(parents=True, exist_ok=True)
+    stamp.write_text(teacher_sha)
     teacher = model_class(cfg).load(teacher_zip, device=cfg.device)
     info = distil_deployed(model, teacher, cfg, progress)
     save_model(model, target)
-    write_json({"info": info, "model_sha256": sha256_file(target)}, done)
+    write_json({"info": info, "model_sha256": sha256_file(target), "teacher_sha256": teacher_sha}, done)
     for folder in progress.glob("round_*"):
         shutil.rmtree(folder, ignore_errors=True)
     log.info("distilled the deployed policy into the actor: %d rounds, %d labelled states, mse %.4f (%.0f s)",
              info["rounds"], info["states"], info["mse"], info["wall_s"])
-    return model, info
+    return model, info, True
 
 
 def resolve_resume(cfg: TrainRun, overrides: list[str]) -> tuple[TrainRun, Path]:

@@ -3,3 +3,4 @@
 _target_: cep.agents.learned_pursuit.LearnedPursuit
 model: ???
 pursuer_rays: 16
+base: null  # the strategy a residual policy adds to: read from the run's config.yaml

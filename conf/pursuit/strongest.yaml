@@ -5,3 +5,4 @@ _target_: cep.agents.learned_pursuit.LearnedPursuit
 model: results/learn_back/strongest
 pursuer_rays: 16
 name: strongest
+base: null  # the strategy a residual policy adds to: read from the run's config.yaml

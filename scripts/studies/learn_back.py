@@ -33,6 +33,7 @@ from pathlib import Path
 from cep.analysis.report import markdown_table
 from cep.analysis.significance import paired
 from cep.runs.banks import named_bank
+from cep.runs.groups import group_option
 from cep.runs.records import bits, code_version, unbits, write_json
 from cep.runs.scheduler import command
 from cep.runs.studies import runner
@@ -104,8 +105,9 @@ def opponents(args, seed: int) -> dict[str, dict]:
     return found
 
 
-def play(evader: Path, pursuit: dict, episodes: int, bank: str = "test") -> list[bool]:
-    """The evader's actor alone against ``pursuit`` on the first episodes of ``bank``, 50 pursuers, V' = R' = 1."""
+def play(evader: Path, pursuit: dict, episodes: int, first_seed: int | None = None) -> list[bool]:
+    """The evader's actor alone against ``pursuit`` on the first episodes of the test bank (or from ``first_seed``),
+    50 pursuers, V' = R' = 1."""
     from dataclasses import replace
 
     import torch
@@ -116,7 +118,8 @@ def play(evader: Path, pursuit: dict, episodes: int, bank: str = "test") -> list
 
     torch.set_num_threads(1)
     cfg = replace(load_run_config(evader), pursuers=50, speed_ratio=1.0, sensing_ratio=1.0, pursuit=pursuit)
-    seeds = list(range(named_bank(bank), named_bank(bank) + episodes))
+    first = named_bank("test") if first_seed is None else first_seed
+    seeds = list(range(first, first + episodes))
     return [e.escaped for e in run_episodes(cfg.env_kwargs(), load_policy(evader, "actor"), seeds)]
 
 
@@ -214,16 +217,18 @@ def screen(args, seed: int) -> dict:
                         f"learn.base={args.pursuer_base}", "learn.log_std_init=-1", *settings, f"seed={seed}", *CELL,
                         f"hydra.run.dir={folder}"))
         metrics = json.loads((folder / "metrics.json").read_text())["against_learned"]
-        learned_on = metrics["seed_bank"]["episodes"]
+        learned_on = metrics["seed_bank"]
         found[name] = round(100 * metrics["metrics"]["escape_rate"], 2)
-    base = play(evader, {"_target_": "cep.sim.pursuit.Intercept"}, learned_on, bank="tuning")
+    base = play(evader, {"_target_": group_option("pursuit", args.pursuer_base)["_target_"]},
+                learned_on["episodes"], first_seed=learned_on["first_seed"])  # the same episodes
     found[f"the interceptors ({args.pursuer_base})"] = round(100 * sum(base) / len(base), 2)
     rows = [[name, f"{pct:g}"] for name, pct in found.items()]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "screen.md").write_text("\n".join([
         "# Residual pursuers' settings, on the tuning bank", "",
         f"Generation 1's pursuers (a residual on {args.pursuer_base}, learn.log_std_init=-1) against generation 0's "
-        f"evader ({evader.name}, its actor alone): its escape % on the first {learned_on} tuning-bank episodes of "
+        f"evader ({evader.name}, its actor alone): its escape % on the first {learned_on['episodes']} tuning-bank "
+        "episodes of "
         "50 pursuers, V' = R' = 1 (lower: stronger pursuers).", "",
         *markdown_table(["pursuers", "escape %"], rows), ""]))
     return found
@@ -239,8 +244,10 @@ def main(argv=None) -> None:
     parser.add_argument("--generations", type=int, default=3)
     parser.add_argument("--pursuer-timesteps", type=int, default=3_000_000)
     parser.add_argument("--episodes", type=int, default=1000)
-    parser.add_argument("--work", type=Path, default=ROOT / "outputs" / "learn_back")
-    parser.add_argument("--out", type=Path, default=ROOT / "results" / "learn_back")
+    parser.add_argument("--work", type=Path, default=None, help="default: outputs/learn_back (outputs/"
+                        "learn_back_plain with --pursuer-base none)")
+    parser.add_argument("--out", type=Path, default=None, help="default: results/learn_back (results/learn_back/"
+                        "plain with --pursuer-base none): a study's folders and outcomes are its settings' own")
     parser.add_argument("--evader-experiment", default="study/actor_alone")
     parser.add_argument("--train-override", nargs="*", default=["train.episodes=100", "train.distil_rounds=2"],
                         metavar="KEY=VALUE", help="the evader's budget (default: 100 SR2L episodes, 2 DAgger rounds)")
@@ -250,6 +257,9 @@ def main(argv=None) -> None:
     args = parser.parse_args(argv)
     if args.screen and args.pursuer_base == "none":
         parser.error("--screen compares residual pursuers: give --pursuer-base intercept")
+    plain = args.pursuer_base == "none"
+    args.work = args.work or ROOT / "outputs" / ("learn_back_plain" if plain else "learn_back")
+    args.out = args.out or ROOT / "results" / "learn_back" / ("plain" if plain else "")
     args.work, args.out = args.work.resolve(), args.out.resolve()
     path = args.out / "outcomes.json"
     outcomes = json.loads(path.read_text()) if path.is_file() else {}

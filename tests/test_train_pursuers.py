@@ -91,7 +91,8 @@ def test_the_learned_strategy_commands_exactly_what_ppo_predict_gives(learned, m
     assert len(seen) == 30
     for obs in seen:
         assert np.array_equal(strategy._actions(obs), strategy.policy.predict(obs, deterministic=True)[0])
-    assert strategy._model is not None and pickle.loads(pickle.dumps(strategy))._model is None
+    played = env.pursuit  # the env's own copy, which its reset started
+    assert played._model is not None and pickle.loads(pickle.dumps(played))._model is None
 
 
 @pytest.mark.parametrize("override, key", [

@@ -136,6 +136,8 @@ def test_sigterm_and_ctrl_c_save_a_checkpoint_say_how_to_resume_and_leave_the_ha
                 os.kill(os.getpid(), getattr(signal, signame))  # SLURM's SIGTERM before a preemption, or Ctrl-C
 
     before = signal.getsignal(signal.SIGTERM)
+    # Ctrl-C as a terminal's Python process has it (a test worker's inherited SIGINT disposition may differ)
+    worker_sigint = signal.signal(signal.SIGINT, signal.default_int_handler)
     monkeypatch.setattr(train_mod, "EpisodeLogger", Terminating)
     with pytest.raises(Interrupted, match=rf"^{said} after 2 episodes; checkpoint saved. Continue "
                                           rf"with: python -m cep.train resume={tmp_path}$") as stopped:
@@ -145,6 +147,7 @@ def test_sigterm_and_ctrl_c_save_a_checkpoint_say_how_to_resume_and_leave_the_ha
     assert state["episodes"] == 2
     monkeypatch.undo()
     assert train(smoke("train.episodes=3"), tmp_path)["train"]["episodes"] == 3
+    signal.signal(signal.SIGINT, worker_sigint)
 
 
 @pytest.mark.slow

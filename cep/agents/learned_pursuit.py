@@ -25,14 +25,15 @@ def _load(path: str, *version: int) -> object:
     return model
 
 
-def has_run_config(model: Path) -> bool:
-    return ((model if model.is_dir() else model.parent) / "config.yaml").is_file()
+def run_config(model: Path) -> Path:
+    """The config.yaml of the run folder ``model`` is or holds ``model`` (it may not exist)."""
+    return (model if model.is_dir() else model.parent) / "config.yaml"
 
 
 def trained_base(model: Path) -> str | None:
     """The strategy a run of ``cep.train_pursuers`` learned a residual on (its ``learn.base``), None for a plain
     policy or a model.zip without its run folder."""
-    config = (model if model.is_dir() else model.parent) / "config.yaml"
+    config = run_config(model)
     if not config.is_file():
         return None
     import yaml
@@ -53,7 +54,7 @@ class LearnedPursuit:
         if not self.zip.is_file():
             raise ValueError(f"model={model}: neither a run folder of cep.train_pursuers nor its model.zip")
         trained_on = trained_base(path)
-        if base is not None and has_run_config(path) and base != trained_on:
+        if base is not None and run_config(path).is_file() and base != trained_on:
             raise ValueError(f"base={base}: the model learned "
                              f"{'a residual on ' + trained_on if trained_on else 'velocities, not a residual'} "
                              "(its run's learn.base)")

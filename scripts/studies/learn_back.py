@@ -208,8 +208,7 @@ def screen(args, seed: int) -> dict:
     """RESIDUAL's choice (``--screen``): generation 1's residual pursuers under each of SCREEN's settings, against
     generation 0's evader, scored by cep.train_pursuers' own evaluation (the evader's escape on the first 200
     tuning-bank episodes), beside the interceptors on the same episodes; writes screen.md."""
-    evader, rows, found = evader_run(args, seed, 0), [], {}
-    learned_on = None
+    evader, found = evader_run(args, seed, 0), {}
     for name, settings in SCREEN.items():
         folder = args.work / f"seed{seed}" / "screen" / name.replace(" ", "_").replace(",", "")
         if not trained(folder):

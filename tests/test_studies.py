@@ -148,6 +148,22 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
                   3) == played
 
 
+def test_the_benchmark_trains_what_is_missing_after_the_actor_alone_run_it_starts_from(tmp_path, study):
+    benchmark = study("benchmark")
+    done = tmp_path / "work" / "runs" / "actor_alone_seed1"  # seed 1's trained; seed 2's is not
+    done.mkdir(parents=True)
+    (done / "model.zip").write_bytes(b"")
+    (done / "metrics.json").write_text("{}")
+    args = benchmark.argparse.Namespace(seeds=[1, 2], rows=["actor_alone", "finetune", "oracle_distil"],
+                                        work=tmp_path / "work", reuse=tmp_path / "reuse", train_override=[])
+    steps = {step.name: step for step in benchmark.trainings(args)}
+    assert set(steps) == {"train_finetune_1", "distil_oracle_1", "train_actor_alone_2", "train_finetune_2",
+                          "distil_oracle_2"}
+    assert steps["train_finetune_1"].after == () and steps["distil_oracle_1"].after == ()  # its base is done
+    assert steps["train_finetune_2"].after == ("train_actor_alone_2",) == steps["distil_oracle_2"].after
+    assert f"train.init_from={done}" in steps["train_finetune_1"].command
+
+
 def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdict(study):
     benchmark = study("benchmark")
     found = [{"strategy": "intercept", "cell": "V1.0_R1.0_m10", "row": "search", "seed": None, "escape_pct": 99.0},

@@ -91,6 +91,12 @@ def find_run(args, row: str, seed: int) -> Path:
     return args.work / "runs" / name
 
 
+def base_step(steps: list[Step], seed: int) -> tuple[str, ...]:
+    """The actor_alone training a run of ``seed`` starts from, where it is among ``steps`` (else it is done)."""
+    name = f"train_actor_alone_{seed}"
+    return (name,) if any(step.name == name for step in steps) else ()
+
+
 def trainings(args) -> list[Step]:
     """The study's own runs still to train (or to resume), finetune after the actor_alone run it starts from."""
     steps = []
@@ -105,8 +111,7 @@ def trainings(args) -> list[Step]:
             extra, after = [], ()
             if name == "finetune":
                 base = find_run(args, "actor_alone", seed)
-                extra, after = [f"train.init_from={base}"], () if base.parent != args.work / "runs" else (
-                    f"train_actor_alone_{seed}",)
+                extra, after = [f"train.init_from={base}"], base_step(steps, seed)
             resume = (folder / "checkpoints").is_dir()
             train = command("cep.train", f"resume={folder}") if resume else command(
                 "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
@@ -115,7 +120,7 @@ def trainings(args) -> list[Step]:
         folder = find_run(args, "oracle_distil", seed)
         if "oracle_distil" in args.rows and not (folder / "model.zip").is_file():
             base = find_run(args, "actor_alone", seed)
-            after = () if base.parent != args.work / "runs" else (f"train_actor_alone_{seed}",)
+            after = base_step(steps, seed)
             shutil.rmtree(folder, ignore_errors=True)  # scripts/distil.py writes a new folder: an unfinished one again
             steps.append(Step(f"distil_oracle_{seed}", [sys.executable, str(ROOT / "scripts" / "distil.py"), str(base),
                                                         str(folder), *ORACLE_DISTIL], after))

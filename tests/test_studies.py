@@ -128,6 +128,9 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     assert learned["escape_pct"] == round(100 * sum(mine) / 3, 2) and learned["best_planner"] == "pfm"
     assert learned["verdict"] in ("above", "tied", "below") and "verdict" not in planner
     assert found["runs"]["actor_alone"]["0"] == "results/paper/models/actor_alone_seed0"
+    assert "finetune" not in found["runs"]  # no seed of it trained: no folder named
+    assert "mixture_motion" in benchmark.default_rows("tuning") and "mixture_motion" not in benchmark.default_rows(
+        "test") and "search" in benchmark.default_rows("test")  # screened out on the tuning bank
     capsys.readouterr()
     benchmark.main(argv)
     assert "0 (row, seed, strategy, cell) to play" in capsys.readouterr().out

@@ -63,6 +63,8 @@ LEARNED = {
     "mixture_iterated": ("mixture_iterated", "actor"),
     "oracle_distil": ("oracle_distil", "actor"),
 }
+#: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
+SCREENED = ("mixture_motion", "mixture_v1")
 #: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
            "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1",
@@ -238,12 +240,27 @@ def report(args, outcomes: dict) -> dict:
     args.out.mkdir(parents=True, exist_ok=True)
     summary = {"bank": args.bank, "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
                                                                      "escape_pct": 85.0}, "cells": cells_out,
-               "runs": {row: {str(s): str(find_run(args, row, s).relative_to(ROOT)) if find_run(
-                   args, row, s).is_relative_to(ROOT) else find_run(args, row, s).name for s in args.seeds}
-                        for row in LEARNED}}
+               "runs": trained_runs(args)}
     write_json(summary, args.out / "benchmark.json")
     (args.out / "benchmark.md").write_text(markdown_report(args, cells_out, ceiling))
     return summary
+
+
+def default_rows(bank: str) -> list[str]:
+    """Every row on the tuning bank; on the test bank, every row but those the tuning bank screened out."""
+    return [row for row in [*PLANNERS, *LEARNED] if bank == "tuning" or row not in SCREENED]
+
+
+def trained_runs(args) -> dict:
+    """Each learned row's run folder per seed, for the seeds whose run has a model (relative to the repository)."""
+    found = {}
+    for row in LEARNED:
+        for seed in args.seeds:
+            folder = find_run(args, row, seed)
+            if (folder / "model.zip").is_file():
+                name = str(folder.relative_to(ROOT)) if folder.is_relative_to(ROOT) else folder.name
+                found.setdefault(row, {})[str(seed)] = name
+    return found
 
 
 def markdown_report(args, found: list[dict], ceiling: dict) -> str:
@@ -312,7 +329,8 @@ def per_cell_table(found: list[dict], strategy: str) -> list[str]:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--rows", nargs="+", default=[*PLANNERS, *LEARNED], choices=[*PLANNERS, *LEARNED])
+    parser.add_argument("--rows", nargs="+", default=None, choices=[*PLANNERS, *LEARNED],
+                        help="every row by default, on the test bank those the tuning bank screened out excepted")
     parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES))
     parser.add_argument("--cells", type=int, nargs="+", default=None, metavar="PURSUERS",
                         help="the V' = R' = 1 cells by pursuer count (0: the default cell); all six by default")
@@ -329,6 +347,7 @@ def main(argv=None) -> None:
     parser.add_argument("--no-train", action="store_true", help="play only the runs that exist")
     parser.add_argument("--report-only", action="store_true")
     args = parser.parse_args(argv)
+    args.rows = default_rows(args.bank) if args.rows is None else args.rows
     args.cells = CELLS if args.cells is None else [DEFAULT_CELL if m == 0 else (1.0, 1.0, m) for m in args.cells]
     if args.out is None:
         args.out = ROOT / "results" / "benchmark" / ("" if args.bank == "test" else "tuning")

@@ -48,7 +48,8 @@ FIELDS = ("row", "strategy", "cell", "seed", "escaped", "captured", "timed_out",
 
 def env_kwargs(strategy: str, cell: tuple) -> dict:
     v, r, m = cell
-    return {**replace(TrainRun(), speed_ratio=v, sensing_ratio=r, pursuers=m).env_kwargs(), "pursuit": strategy}
+    return replace(TrainRun(), speed_ratio=v, sensing_ratio=r, pursuers=m,
+                   pursuit=group_option("pursuit", strategy)).env_kwargs()  # a learned strategy's model with it
 
 
 def play_chunk(row: str, strategy: str, cell: tuple, seeds: list[int], code: str) -> tuple[list[dict], float, int]:

@@ -134,6 +134,18 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     capsys.readouterr()
     benchmark.main(argv)
     assert "0 (row, seed, strategy, cell) to play" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as replayed:  # played again: the same episodes
+        benchmark.main([*argv, "--replay"])
+    assert replayed.value.code == 0 and "2 replayed, 0 differing" in capsys.readouterr().out
+    changed = {**outcomes, "pfm/-/intercept/V1.0_R1.0_m10": {**outcomes["pfm/-/intercept/V1.0_R1.0_m10"],
+                                                             "escaped": bits([not e for e in unbits(
+                                                                 outcomes["pfm/-/intercept/V1.0_R1.0_m10"]["escaped"],
+                                                                 3)])}}
+    (tmp_path / "outcomes.json").write_text(json.dumps(changed))
+    with pytest.raises(SystemExit) as replayed:
+        benchmark.main([*argv, "--replay"])
+    assert replayed.value.code == "1 differing: pfm/-/intercept/V1.0_R1.0_m10"
+    (tmp_path / "outcomes.json").write_text(json.dumps(outcomes))
     tuning = tmp_path / "tuning"  # the same rows on the tuning bank: other episodes, their own file, no oracle
     benchmark.main([*argv[:-2], "--bank", "tuning", "--out", str(tuning), "--rows", "pfm"])
     screened = json.loads((tuning / "benchmark.json").read_text())

@@ -5,6 +5,7 @@ results/benchmark/.
     python scripts/studies/benchmark.py                         # trains what is missing, then plays: many hours
     python scripts/studies/benchmark.py --strategies intercept --cells 50     # the target's cell first
     python scripts/studies/benchmark.py --report-only
+    python scripts/studies/benchmark.py --replay --rows finetune --cells 50     # a run trained again: the same?
     python scripts/studies/benchmark.py --bank tuning --rows search mixture mixture_motion --seeds 1 --cells 50 \
         --strategies intercept                                  # choosing between methods: the tuning bank
 
@@ -185,6 +186,18 @@ def to_play(args, outcomes: dict) -> list[tuple]:
     return todo
 
 
+def replay(args, outcomes: dict) -> list[str]:
+    """The recorded (row, seed, strategy, cell) of the selection whose runs exist, played again; the keys of those
+    whose escapes or captures differ from the record (printed with the count replayed)."""
+    items = [item for item in to_play(args, {}) if outcomes.get(key(*item), {}).get("episodes") == args.episodes]
+    differing = []
+    for _, (name, record) in in_processes(play, [(args, *item, "replay") for item in items], args.jobs):
+        if (record["escaped"], record["captured"]) != (outcomes[name]["escaped"], outcomes[name]["captured"]):
+            differing.append(name)
+    print(f"{len(items)} replayed, {len(differing)} differing from outcomes.json", flush=True)
+    return sorted(differing)
+
+
 def oracle_ceiling() -> dict:
     """The oracle's escape % at its largest budget measured, per (strategy, cell), with the budget and episodes."""
     if not ORACLE.is_file():
@@ -346,6 +359,9 @@ def main(argv=None) -> None:
     parser.add_argument("--train-override", nargs="*", default=[], metavar="KEY=VALUE")
     parser.add_argument("--no-train", action="store_true", help="play only the runs that exist")
     parser.add_argument("--report-only", action="store_true")
+    parser.add_argument("--replay", action="store_true",
+                        help="play again what outcomes.json holds of the selection and say whether every escape and "
+                             "capture is the same (a run trained again, a changed simulator); writes nothing")
     args = parser.parse_args(argv)
     args.rows = default_rows(args.bank) if args.rows is None else args.rows
     args.cells = CELLS if args.cells is None else [DEFAULT_CELL if m == 0 else (1.0, 1.0, m) for m in args.cells]
@@ -354,6 +370,9 @@ def main(argv=None) -> None:
     args.work, args.out, args.reuse = args.work.resolve(), args.out.resolve(), args.reuse.resolve()
     path = args.out / "outcomes.json"
     outcomes = json.loads(path.read_text()) if path.is_file() else {}
+    if args.replay:
+        differing = replay(args, outcomes)
+        raise SystemExit(f"{len(differing)} differing: {', '.join(differing)}" if differing else 0)
     if not args.report_only:
         if not args.no_train:
             run_steps(trainings(args), args.jobs, runner(ROOT))

@@ -192,3 +192,36 @@ def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdic
     assert "| row | seed | V1.0_R1.0_m10 | V1.0_R1.0_m50 |" in lines  # the cells played, in the studies' order
     assert "| search | - | 99 | 53 |" in lines and "| mixture | 1 | 98.5 = | 71.2 + |" in lines
     assert benchmark.per_cell_table(found, "guard") == []  # one cell: the target's table says it all
+
+
+def test_learn_back_chooses_the_strongest_pursuers_on_the_tuning_bank_and_reports_the_test_banks_matrix(tmp_path,
+                                                                                                       study):
+    learn_back = study("learn_back")
+    args = learn_back.argparse.Namespace(episodes=4, seeds=[1], generations=2, work=tmp_path / "work",
+                                         out=tmp_path / "out")
+    for g in (1, 2):
+        folder = learn_back.pursuers_run(args, 1, g)
+        folder.mkdir(parents=True)
+        (folder / "model.zip").write_bytes(f"pursuers {g}".encode())
+        (folder / "config.yaml").write_text(f"learn:\n  evader_model: {learn_back.ROOT}/outputs/evader\n")
+    # escapes of 4 episodes per (bank, evader, opponent): on the test bank pursuers 2 hold every evader more, on the
+    # tuning bank pursuers 1 do
+    test = {"intercept": [1, 1, 1, 0], "g1": [1, 1, 0, 0], "g2": [1, 0, 0, 0]}
+    tuning = {"intercept": [1, 1, 1, 1], "g1": [1, 0, 0, 0], "g2": [1, 1, 1, 0]}
+    outcomes = {}
+    for bank, table in (("test", test), ("tuning", tuning)):
+        for g in range(3):
+            for name, flags in table.items():
+                outcomes[learn_back.outcome_key(bank, 1, g, name)] = {"episodes": 4, "escaped": bits(
+                    [bool(f) for f in flags])}
+    assert "1/evader_g0/g1" in outcomes and "tuning/1/evader_g0/g1" in outcomes
+    summary = learn_back.report(args, outcomes)
+    assert summary["strongest"] == {"seed": 1, "generation": 1, "mean_escape_tuning": 25.0, "mean_escape": 50.0}
+    assert summary["seeds"]["1"]["tuning_mean_escape"] == {"g1": 25.0, "g2": 75.0}
+    assert summary["seeds"]["1"]["matrix"]["evader_g2"] == {"intercept": 75.0, "g1": 50.0, "g2": 25.0}
+    first = summary["seeds"]["1"]["generations"][0]  # evader 0: 75% against the interceptors, 50% against pursuers 1
+    assert (first["generation"], first["pursuers_drop"], first["evader_gain"]) == (1, 25.0, 0.0)
+    assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 1"
+    assert (args.out / "strongest" / "config.yaml").read_text() == "learn:\n  evader_model: outputs/evader\n"
+    assert "seed 1, generation 1, 25% mean escape there (50% on the test bank)" in (
+        args.out / "learn_back.md").read_text()

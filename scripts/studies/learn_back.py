@@ -19,7 +19,8 @@ pursuers and the intercepting ones on the same 1000 test-bank episodes of 50 pur
 generation's exploitability, each side's: how far the other side's best response moves the escape rate, the
 pursuers' (evader g - 1 against pursuers g - 1, or the interceptors for g = 1, minus against pursuers g) and the
 evader's (evader g minus evader g - 1, both against pursuers g). The strongest pursuers, those the evaders escape
-least on average, are copied to results/learn_back/strongest/ (what conf/pursuit/strongest.yaml plays). Resumable:
+least on average on the first 1000 tuning-bank episodes of the same cell (every evader plays every opponent there
+too: the choice is not made on the episodes the benchmark then reports), are copied to results/learn_back/strongest/ (what conf/pursuit/strongest.yaml plays). Resumable:
 each training resumes from its checkpoints, each evaluation is kept in outcomes.json the moment it is played.
 """
 
@@ -106,8 +107,8 @@ def opponents(args, seed: int) -> dict[str, dict]:
 
 
 def play(evader: Path, pursuit: dict, episodes: int, first_seed: int | None = None) -> list[bool]:
-    """The evader's actor alone against ``pursuit`` on the first episodes of the test bank (or from ``first_seed``),
-    50 pursuers, V' = R' = 1."""
+    """The evader's actor alone against ``pursuit`` on the first episodes of the test bank (or from ``first_seed``:
+    another bank's), 50 pursuers, V' = R' = 1."""
     from dataclasses import replace
 
     import torch
@@ -123,23 +124,34 @@ def play(evader: Path, pursuit: dict, episodes: int, first_seed: int | None = No
     return [e.escaped for e in run_episodes(cfg.env_kwargs(), load_policy(evader, "actor"), seeds)]
 
 
+#: the banks every evader plays every opponent on: the test bank's matrix is reported, the tuning bank's chooses the
+#: strongest pursuers (a choice made on the test bank would flatter the benchmark's column that plays them)
+BANKS = ("test", "tuning")
+
+
+def outcome_key(bank: str, seed: int, g: int, name: str) -> str:
+    """outcomes.json's key of evader g against ``name`` (the test bank's keys carry no bank)."""
+    return f"{'' if bank == 'test' else bank + '/'}{seed}/evader_g{g}/{name}"
+
+
 def evaluate(args, seed: int, outcomes: dict, path: Path) -> None:
     code = code_version(ROOT)
-    for g in range(args.generations + 1):
-        for name, pursuit in opponents(args, seed).items():
-            key = f"{seed}/evader_g{g}/{name}"
-            if outcomes.get(key, {}).get("episodes") == args.episodes:
-                continue
-            escaped = play(evader_run(args, seed, g), pursuit, args.episodes)
-            outcomes[key] = {"episodes": len(escaped), "escaped": bits(escaped), "code": code}
-            path.parent.mkdir(parents=True, exist_ok=True)
-            write_json(dict(sorted(outcomes.items())), path)
-            print(f"{key}: {100 * sum(escaped) / len(escaped):.1f}%", flush=True)
+    for bank in BANKS:
+        for g in range(args.generations + 1):
+            for name, pursuit in opponents(args, seed).items():
+                key = outcome_key(bank, seed, g, name)
+                if outcomes.get(key, {}).get("episodes") == args.episodes:
+                    continue
+                escaped = play(evader_run(args, seed, g), pursuit, args.episodes, first_seed=named_bank(bank))
+                outcomes[key] = {"episodes": len(escaped), "escaped": bits(escaped), "code": code}
+                path.parent.mkdir(parents=True, exist_ok=True)
+                write_json(dict(sorted(outcomes.items())), path)
+                print(f"{key}: {100 * sum(escaped) / len(escaped):.1f}%", flush=True)
 
 
 def report(args, outcomes: dict) -> dict:
-    def escapes(seed, g, name):
-        found = outcomes.get(f"{seed}/evader_g{g}/{name}")
+    def escapes(seed, g, name, bank="test"):
+        found = outcomes.get(outcome_key(bank, seed, g, name))
         return unbits(found["escaped"], found["episodes"]) if found else None
 
     def pct(flags):
@@ -167,18 +179,22 @@ def report(args, outcomes: dict) -> dict:
             generations.append([seed, g, f"{pct(before):g} -> {pct(against):g}", f"{generation['pursuers_drop']:g}",
                                 f"{pursuers_test.p:.3g}", f"{pct(against):g} -> {pct(answered):g}",
                                 f"{generation['evader_gain']:g}", f"{evader_test.p:.3g}"])
-        learned = [n for n in names if n != "intercept"]
-        means = {n: [entry["matrix"][e][n] for e in entry["matrix"] if n in entry["matrix"][e]] for n in learned}
-        means = {n: sum(v) / len(v) for n, v in means.items() if len(v) == args.generations + 1}
+        tuning = {n: [escapes(seed, g, n, "tuning") for g in range(args.generations + 1)] for n in names if
+                  n != "intercept"}
+        means = {n: sum(map(pct, v)) / len(v) for n, v in tuning.items() if all(v)}  # every evader played on it
         if means:
             entry["strongest"] = min(means, key=means.get)
-            entry["strongest_mean_escape"] = round(means[entry["strongest"]], 2)
+            entry["strongest_mean_escape_tuning"] = round(means[entry["strongest"]], 2)
+            test = [entry["matrix"][e].get(entry["strongest"]) for e in entry["matrix"]]
+            entry["strongest_mean_escape"] = round(sum(test) / len(test), 2) if None not in test else None
+            entry["tuning_mean_escape"] = {n: round(m, 2) for n, m in means.items()}
         summary["seeds"][str(seed)] = entry
-    best = [(e["strongest_mean_escape"], seed, e["strongest"]) for seed, e in summary["seeds"].items()
+    best = [(e["strongest_mean_escape_tuning"], seed, e["strongest"]) for seed, e in summary["seeds"].items()
             if "strongest" in e]
     if best:
         _, seed, name = min(best)
-        summary["strongest"] = {"seed": int(seed), "generation": int(name[1:]), "mean_escape": min(best)[0]}
+        summary["strongest"] = {"seed": int(seed), "generation": int(name[1:]), "mean_escape_tuning": min(best)[0],
+                                "mean_escape": summary["seeds"][seed]["strongest_mean_escape"]}
         source = pursuers_run(args, int(seed), int(name[1:]))
         strongest = args.out / "strongest"
         strongest.mkdir(parents=True, exist_ok=True)
@@ -198,8 +214,17 @@ def report(args, outcomes: dict) -> dict:
              *markdown_table(["seed", "generation", "pursuers learn: escape", "drop", "p", "evader learns: escape",
                               "gain", "p"], generations), ""]
     if best:
-        lines.append(f"Strongest pursuers (the least escaped on average over every evader): seed {seed}, generation "
-                     f"{name[1:]}, {min(best)[0]:.1f}% mean escape; `pursuit=strongest` plays them.")
+        choice = summary["strongest"]
+        lines += ["Mean escape of every evader against each generation's pursuers on the first "
+                  f"{args.episodes} tuning-bank episodes of the same cell (what chooses the strongest):", "",
+                  *markdown_table(["seed", *(f"pursuers {g}" for g in range(1, args.generations + 1))],
+                                  [[s, *(f"{e['tuning_mean_escape'].get(f'g{g}', '-'):g}" if f"g{g}" in e.get(
+                                      "tuning_mean_escape", {}) else "-" for g in range(1, args.generations + 1))]
+                                   for s, e in summary["seeds"].items()]), "",
+                  f"Strongest pursuers (the least escaped on average over every evader, on the tuning bank): seed "
+                  f"{seed}, generation {name[1:]}, {choice['mean_escape_tuning']:g}% mean escape there "
+                  + ("" if choice["mean_escape"] is None else f"({choice['mean_escape']:g}% on the test bank)")
+                  + "; `pursuit=strongest` plays them."]
     (args.out / "learn_back.md").write_text("\n".join(lines) + "\n")
     return summary
 

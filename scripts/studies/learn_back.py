@@ -20,8 +20,8 @@ generation's exploitability, each side's: how far the other side's best response
 pursuers' (evader g - 1 against pursuers g - 1, or the interceptors for g = 1, minus against pursuers g) and the
 evader's (evader g minus evader g - 1, both against pursuers g). The strongest pursuers, those the evaders escape
 least on average on the first 1000 tuning-bank episodes of the same cell (every evader plays every opponent there
-too: the choice is not made on the episodes the benchmark then reports), are copied to results/learn_back/strongest/ (what conf/pursuit/strongest.yaml plays). Resumable:
-each training resumes from its checkpoints, each evaluation is kept in outcomes.json the moment it is played.
+too: the choice is not made on the episodes the benchmark then reports), are copied to results/learn_back/strongest/
+(what conf/pursuit/strongest.yaml plays). Resumable: each training resumes from its checkpoints, each evaluation is kept in outcomes.json the moment it is played.
 """
 
 from __future__ import annotations
@@ -43,6 +43,9 @@ ROOT = Path(__file__).resolve().parents[2]  # the repository: the studies run fr
 run = runner(ROOT)
 
 CELL = ["pursuers=50", "ratios=v1_r1"]
+#: the banks every evader plays every opponent on: the test bank's matrix is reported, the tuning bank's chooses the
+#: strongest pursuers (a choice made on the test bank would flatter the benchmark's column that plays them)
+BANKS = ("test", "tuning")
 #: residual pursuers' settings, chosen on the tuning bank (docs/results/learn-back.md): a smaller starting noise than
 #: PPO's (a standard deviation of 0.37 Vp_max, not 1) and the capture and escape rewards alone (no closing shaping)
 RESIDUAL = ["learn.log_std_init=-1", "learn.closing_weight=0"]
@@ -122,11 +125,6 @@ def play(evader: Path, pursuit: dict, episodes: int, first_seed: int | None = No
     first = named_bank("test") if first_seed is None else first_seed
     seeds = list(range(first, first + episodes))
     return [e.escaped for e in run_episodes(cfg.env_kwargs(), load_policy(evader, "actor"), seeds)]
-
-
-#: the banks every evader plays every opponent on: the test bank's matrix is reported, the tuning bank's chooses the
-#: strongest pursuers (a choice made on the test bank would flatter the benchmark's column that plays them)
-BANKS = ("test", "tuning")
 
 
 def outcome_key(bank: str, seed: int, g: int, name: str) -> str:
@@ -218,8 +216,8 @@ def report(args, outcomes: dict) -> dict:
         lines += ["Mean escape of every evader against each generation's pursuers on the first "
                   f"{args.episodes} tuning-bank episodes of the same cell (what chooses the strongest):", "",
                   *markdown_table(["seed", *(f"pursuers {g}" for g in range(1, args.generations + 1))],
-                                  [[s, *(f"{e['tuning_mean_escape'].get(f'g{g}', '-'):g}" if f"g{g}" in e.get(
-                                      "tuning_mean_escape", {}) else "-" for g in range(1, args.generations + 1))]
+                                  [[s, *(mean_cell(e.get("tuning_mean_escape", {}), f"g{g}")
+                                         for g in range(1, args.generations + 1))]
                                    for s, e in summary["seeds"].items()]), "",
                   f"Strongest pursuers (the least escaped on average over every evader, on the tuning bank): seed "
                   f"{seed}, generation {name[1:]}, {choice['mean_escape_tuning']:g}% mean escape there "
@@ -227,6 +225,10 @@ def report(args, outcomes: dict) -> dict:
                   + "; `pursuit=strongest` plays them."]
     (args.out / "learn_back.md").write_text("\n".join(lines) + "\n")
     return summary
+
+
+def mean_cell(means: dict, name: str) -> str:
+    return f"{means[name]:g}" if name in means else "-"
 
 
 def screen(args, seed: int) -> dict:

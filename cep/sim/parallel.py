@@ -7,8 +7,8 @@
 Agents: ``evader`` (unless ``evader`` is a planner, which then drives it) and ``pursuer_i`` for each i in
 ``learners`` (default: every pursuer); the other pursuers follow ``pursuit`` (any strategy of
 :mod:`cep.sim.pursuit`, the paper's by default). ``residual=True``: a learner's command is added to what ``pursuit``
-commands it (residual learning: zero actions play ``pursuit`` itself). Every other keyword is :class:`cep.sim.env.ConfinementEscapeEnv`'s,
-and reset options are its own (``evader``, ``pursuers``).
+commands it (residual learning: zero actions play ``pursuit`` itself). Every other keyword is
+:class:`cep.sim.env.ConfinementEscapeEnv`'s, and reset options are its own (``evader``, ``pursuers``).
 
 The evader's observation, action and reward are the single-agent env's. A pursuer acts with a velocity command in
 ``[-1, 1]^2`` times Vp_max (the norm clipped to 1) and observes what it senses, ``3 * pursuer_rays + 3`` values in the

@@ -14,10 +14,11 @@ played here: its own study plays it, on the first episodes of the same banks); S
 trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
 beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
 seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
-``mixture_v1`` (trained on the V' = 1 cells only) and ``mixture_iterated`` (expert iteration: five distillations, each
-taught by the deployed policy of the one before, the validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
-budget 20 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what
-it senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
+``mixture_v1`` (trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and
+``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one before, the
+validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
+(``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
+senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
 then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
 study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
 outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
@@ -278,8 +279,8 @@ def trained_runs(args) -> dict:
 
 def markdown_report(args, found: list[dict], ceiling: dict) -> str:
     lines = ["# The strongest evader's benchmark", "",
-             f"Escape % on the first {args.episodes} {args.bank}-bank episodes of each cell, per training seed; each row "
-             "against the best deployable planner (PFM or the heading search) of its column and cell on the same "
+             f"Escape % on the first {args.episodes} {args.bank}-bank episodes of each cell, per training seed; each "
+             "row against the best deployable planner (PFM or the heading search) of its column and cell on the same "
              "episodes (McNemar's exact test, p < 0.05: above / tied / below); *gap closed*: (row - best planner) / "
              "(oracle - best planner), the oracle at its largest budget measured (results/oracle/, "
              "its own episode count).", ""]

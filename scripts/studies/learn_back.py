@@ -21,7 +21,8 @@ pursuers' (evader g - 1 against pursuers g - 1, or the interceptors for g = 1, m
 evader's (evader g minus evader g - 1, both against pursuers g). The strongest pursuers, those the evaders escape
 least on average on the first 1000 tuning-bank episodes of the same cell (every evader plays every opponent there
 too: the choice is not made on the episodes the benchmark then reports), are copied to results/learn_back/strongest/
-(what conf/pursuit/strongest.yaml plays). Resumable: each training resumes from its checkpoints, each evaluation is kept in outcomes.json the moment it is played.
+(what conf/pursuit/strongest.yaml plays). Resumable: each training resumes from its checkpoints, each evaluation
+is kept in outcomes.json the moment it is played.
 """
 
 from __future__ import annotations

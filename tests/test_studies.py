@@ -129,6 +129,10 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     assert learned["verdict"] in ("above", "tied", "below") and "verdict" not in planner
     assert found["runs"]["actor_alone"]["0"] == "results/paper/models/actor_alone_seed0"
     assert "finetune" not in found["runs"]  # no seed of it trained: no folder named
+    page = (tmp_path / "benchmark.md").read_text()
+    whole = 6 * len(benchmark.STRATEGIES) * len(benchmark.default_rows("test"))  # one seed, six cells a column
+    assert f"2 of {whole} in all" in page and "| pfm | " + " | ".join(
+        "1/6" if s == "intercept" else "0/6" for s in benchmark.STRATEGIES) + " |" in page
     assert "mixture_motion" in benchmark.default_rows("tuning") and "mixture_motion" not in benchmark.default_rows(
         "test") and "search" in benchmark.default_rows("test")  # screened out on the tuning bank
     capsys.readouterr()

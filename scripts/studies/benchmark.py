@@ -314,11 +314,26 @@ def markdown_report(args, found: list[dict], ceiling: dict) -> str:
             versus = f"{counts['above']}-{counts['tied']}-{counts['below']}" if sum(counts.values()) else "best"
             table.append([strategy, row, len({e['cell'] for e in mine}),
                           per_seed(seeds), " / ".join(means), versus])
+    lines += coverage_table(args, found)
     lines += ["## Every column", "", "Mean escape % over the cells played, per seed (in brackets, how many, where "
               "the seeds of a row played different cells); cells strictly above / tied / strictly below the best "
               "planner, summed over seeds (*best*: the row is that planner).", "",
               *markdown_table(["pursuit", "row", "cells", "seeds", "escape % per seed", "vs best planner"], table)]
     return "\n".join(lines) + "\n"
+
+
+def coverage_table(args, found: list[dict]) -> list[str]:
+    """How much of the whole benchmark is played: per row and column, the (seed, cell) played of the bank's rows'
+    seeds x the six cells (a planner: one seed)."""
+    rows, played, whole = [], 0, 0
+    for row in default_rows(args.bank):
+        expected = len(seeds_of(args, row)) * len(CELLS)
+        counts = [sum(e["row"] == row and e["strategy"] == strategy for e in found) for strategy in STRATEGIES]
+        rows.append([row, *(f"{n}/{expected}" for n in counts)])
+        played, whole = played + sum(counts), whole + expected * len(STRATEGIES)
+    return ["## Coverage", "", f"(seed, cell) played of each row's seeds (a learned row: "
+            f"{', '.join(map(str, args.seeds))}) x the {len(CELLS)} cells, per column: {played} of {whole} in all (`python scripts/studies/benchmark.py` "
+            "plays the rest).", "", *markdown_table(["row", *STRATEGIES], rows), ""]
 
 
 def per_cell_table(found: list[dict], strategy: str) -> list[str]:

@@ -116,7 +116,7 @@ def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away
     (("train.distil_rounds=1", "train.distil_seed=999800"),  # 999,800 + 500 episodes reach the eval bank's 1,000,000
      r"train.distil_seed=999800: the distillation's episodes \(reset seeds train.distil_seed \+ k, k < 500: "
      r"\[999800, 1000300\)\) overlaps the evaluation bank .*train.distil_seed must be <= 999500 or >= 1001000"),
-    (("train.distil_teacher=nope",), r"train.distil_teacher='nope': must be one of noisy, oracle, oracle_20, pfm"),
+    (("train.distil_teacher=nope",), r"train.distil_teacher='nope': must be one of noisy, oracle, oracle_20, oracle_anchored, pfm"),
     (("train.distil_teacher=3",), r"train.distil_teacher=3: must be deployed, a conf/planner/ option or a mapping"),
     (("train.distil_rounds=2", "train.distil_episodes=10", "train.distil_seed=4294967280"),
      r"train.distil_seed=4294967280: must be an integer in \[0, 4294967276\]"),
@@ -179,6 +179,19 @@ def test_a_planner_teaches_the_distillation_with_its_own_actions(smoke, tmp_path
     envs[0].reset(seed=cfg.train.distil_seed)
     first = PotentialField().action(envs[0].unwrapped.sensed)  # the first label is PFM's action at the first state
     np.testing.assert_array_equal(labels[0], first)
+
+
+def test_the_anchored_oracle_teaches_the_frozen_actors_own_actions_but_where_it_corrects_them(smoke, tmp_path):
+    cfg = smoke("pursuers=10", *DISTIL, "train.distil_teacher=oracle_anchored")
+    teacher = _model(cfg, 1, tmp_path)
+    info = distil_deployed(_model(cfg, 2, tmp_path), teacher, cfg, progress=tmp_path / "rounds")
+    with np.load(tmp_path / "rounds" / "round_0" / "labels.npz") as saved:
+        obs, labels = saved["observations"], saved["labels"]
+    own = deterministic_actions(teacher, obs)  # the frozen model's actor, not the student it teaches
+    kept = np.all(labels == own, axis=1)
+    directions = np.array([(np.cos(a), np.sin(a)) for a in 2 * np.pi * np.arange(8) / 8], dtype=np.float32)
+    headings = np.array([np.abs(directions - label).max(axis=1).min() < 1e-6 for label in labels])
+    assert info["rounds"] == 2 and len(labels) > 0 and kept.mean() > 0.5 and np.all(kept | headings)
 
 
 def test_expert_iteration_distils_each_iterations_deployed_policy_and_keeps_the_validated_best(root, smoke,

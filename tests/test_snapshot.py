@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from cep.agents.planner import Oracle, PotentialField
+from cep.agents.planner import AnchoredOracle, Oracle, PotentialField
 from cep.sim.env import ConfinementEscapeEnv
 from cep.sim.pursuit import Commanded, Converge, Guard, Intercept, Mixture, PaperPursuit
 from cep.sim.snapshot import Snapshot
@@ -176,6 +176,85 @@ def test_the_oracle_plays_alone_from_the_config_and_is_refused_as_a_scaffold(com
     for agent in ("sr2l", "iac"):
         with pytest.raises(ConfigError, match="planner=.*(true simulator|IAC has no planner)"):
             compose(f"agent={agent}", "planner=oracle")
+
+
+# -- the anchored oracle: a trained actor's correction -------------------------------------------------------------
+
+def constant(action):
+    """An actor that always takes ``action`` (as ``actions(obs_batch)``)."""
+    return lambda obs: np.tile(np.asarray(action, dtype=np.float32), (len(obs), 1))
+
+
+def rollout(env, snapshot, first, actor, oracle):
+    """An independent replay of one of the anchored oracle's rollouts: ``first`` held ``hold`` steps (None: the actor
+    from the start), then the actor, to the horizon; True where it ends in a capture."""
+    scratch = env.spawn()
+    obs, _ = scratch.restore(snapshot)
+    for k in range(1, oracle.horizon + 1):
+        action = first if first is not None and k <= oracle.hold else actor(obs[None])[0]
+        obs, _, terminated, truncated, info = scratch.step(action)
+        if terminated or truncated:
+            return bool(info["captured"])
+    return False
+
+
+def test_the_anchored_oracle_keeps_the_actors_action_where_nothing_catches_it():
+    """No pursuer, the evader 50 m below the top wall heading up: its own rollout escapes, so the label is its own
+    action, bit for bit, at every step, and nothing is corrected."""
+    env = ConfinementEscapeEnv(n_pursuers=0)
+    obs, _ = env.reset(seed=0, options={"evader": [0.0, 50.0]})
+    actor = constant((0.1, 0.7))
+    teacher, done = AnchoredOracle(headings=8, horizon=40).policy(actor), False
+    while not done:
+        label, corrected = teacher.act(obs[None], [env])
+        np.testing.assert_array_equal(label, actor(obs[None]))
+        assert not corrected.any()
+        obs, _, terminated, truncated, _ = env.step(label[0])
+        done = terminated or truncated
+    assert teacher.steps == env.t and teacher.corrected == 0
+
+
+def test_the_anchored_oracle_corrects_only_an_actor_about_to_be_caught_and_with_a_heading_that_is_not():
+    """50 intercepting pursuers and an actor that always runs +x: where the actor's own rollout is caught and a held
+    heading's is not (each checked by an independent replay), the label is that heading; elsewhere the actor's own
+    action. Two envs in one batch; the episodes planned for are left untouched and the labels are deterministic."""
+    oracle, actor = AnchoredOracle(headings=8, horizon=15, hold=5), constant((1.0, 0.0))
+    envs = [ConfinementEscapeEnv(n_pursuers=50, pursuit="intercept", evader_max_speed=10.0) for _ in range(2)]
+    obs = np.stack([env.reset(seed=s)[0] for env, s in zip(envs, (3, 4))])
+    teacher, again = oracle.policy(actor), oracle.policy(actor)
+    directions = [(np.cos(a), np.sin(a)) for a in 2 * np.pi * np.arange(8) / 8]
+    seen = {True: 0, False: 0}
+    for _ in range(30):
+        if any(env._done for env in envs):
+            break
+        before = [env.snapshot() for env in envs]
+        labels, corrected = teacher.act(obs, envs)
+        np.testing.assert_array_equal(again.act(obs, envs)[0], labels)
+        for i, env in enumerate(envs):
+            assert env.snapshot().fingerprint == before[i].fingerprint
+            caught = rollout(env, before[i], None, actor, oracle)
+            seen[bool(corrected[i])] += 1
+            if corrected[i]:
+                assert caught and not rollout(env, before[i], labels[i], actor, oracle)
+                assert any(np.allclose(labels[i], d, atol=1e-6) for d in directions)
+            else:
+                np.testing.assert_array_equal(labels[i], actor(obs[i:i + 1])[0])
+        obs = np.stack([env.step(labels[i])[0] for i, env in enumerate(envs)])
+    assert seen[True] > 0 and seen[False] > 0  # both kinds of state were met
+
+
+def test_the_anchored_oracle_is_a_distillations_teacher_only(compose, smoke):
+    from cep.runs.config import ConfigError
+
+    cfg = smoke("train.distil_teacher=oracle_anchored", "train.distil_rounds=1")
+    assert cfg.train.teacher_planner() == AnchoredOracle(headings=8, horizon=20, hold=5)
+    for agent in ("planner", "sr2l"):
+        with pytest.raises(ConfigError, match="planner=.*AnchoredOracle.*a distillation's teacher only"):
+            compose(f"agent={agent}", "planner=oracle_anchored")
+    with pytest.raises(ValueError, match="a distillation's teacher only"):
+        AnchoredOracle().action(None)
+    with pytest.raises(ValueError, match="hold=30"):
+        AnchoredOracle(horizon=20, hold=30)
 
 
 class Remembering:

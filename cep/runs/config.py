@@ -384,6 +384,9 @@ class Config:
         checks.require(self.agent.name == "planner" or getattr(planner, "plan", None) is None, "planner",
                        self.planner.get("_target_"), "plans on the true simulator (it sees everything, so it cannot "
                        "teach what the evader senses): it plays alone, agent=planner")
+        checks.require(getattr(planner, "policy", None) is None, "planner", self.planner.get("_target_"),
+                       "corrects a trained actor on the true simulator: it is a distillation's teacher only "
+                       "(train.distil_teacher)")
 
     def build_planner(self):
         """The run's planner (:func:`build_planner`)."""

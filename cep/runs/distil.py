@@ -75,6 +75,13 @@ def action_loss(pred, target, kind: str):
     return (direction ** 2).sum(1) + (speed ** 2).sum(1)
 
 
+def planner_teacher(planner, teacher):
+    """A planner as a distillation's teacher: one that corrects an actor (the anchored oracle) bound to ``teacher``'s
+    (the frozen model's) actor, any other playing as it plays alone."""
+    bind = getattr(planner, "policy", None)
+    return PlannerPolicy(planner) if bind is None else bind(lambda obs: deterministic_actions(teacher, obs))
+
+
 def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = None) -> dict:
     """Fit ``student``'s actor (an SR2L model, changed in place) to ``teacher``'s deployed policy over
     ``cfg.train.distil_rounds`` DAgger rounds; returns what it did: the labelled states and the fit's mean squared
@@ -86,8 +93,8 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     import torch
 
     start, train = time.perf_counter(), cfg.train
-    teacher_policy = DeployedSR2L(teacher) if train.distil_teacher == "deployed" else PlannerPolicy(
-        train.teacher_planner())
+    teacher_policy = DeployedSR2L(teacher) if train.distil_teacher == "deployed" else planner_teacher(
+        train.teacher_planner(), teacher)
     actor, policy = student.policy.actor, student.policy
     cells = cells_env_kwargs(cfg, train.cells)
     draw = np.random.default_rng(cfg.seed)  # each episode's cell

@@ -9,9 +9,9 @@ from cep.agents.planner.base import Planner, PlannerKernel, kernel_of
 from cep.agents.planner.force import direction
 from cep.agents.planner.heading_search import HeadingSearch
 from cep.agents.planner.noisy import Noisy
-from cep.agents.planner.oracle import Oracle
+from cep.agents.planner.oracle import AnchoredOracle, Oracle
 from cep.agents.planner.potential_field import PotentialField
 from cep.agents.planner.straight import StraightToBoundary
 
 __all__ = ["Planner", "PlannerKernel", "kernel_of", "PotentialField", "direction", "StraightToBoundary",
-           "HeadingSearch", "Noisy", "Oracle"]
+           "HeadingSearch", "Noisy", "Oracle", "AnchoredOracle"]

@@ -87,10 +87,103 @@ class Oracle:
         for k in range(1, self.horizon + 1):
             action = direction if k <= hold or self.then is None else self.then.action(env.sensed)
             _, _, terminated, truncated, info = env.step(action)
-            if info["is_success"]:
-                return 2, -k, 0.0
-            if info["captured"]:
-                return 0, k, 0.0
-            if truncated:
-                break
+            score = step_score(env, info, truncated, k, self.horizon)
+            if score is not None:
+                return score
+        raise AssertionError("step_score scores the horizon's last step")  # pragma: no cover
+
+
+def step_score(env, info: dict, truncated: bool, k: int, horizon: int) -> tuple | None:
+    """A rollout's score once its k-th step ends it (None: it goes on); higher is better: an escape (the soonest),
+    then not captured by the horizon or the episode's time limit (the nearest the boundary), then the latest
+    capture."""
+    if info["is_success"]:
+        return 2, -k, 0.0
+    if info["captured"]:
+        return 0, k, 0.0
+    if truncated or k == horizon:
         return 1, 0, env.sensed.boundary_distance * -1.0
+    return None
+
+
+@dataclass
+class AnchoredOracle:
+    """The oracle as a correction of a trained actor (a distillation's teacher, ``train.distil_teacher=
+    oracle_anchored``): the actor's own action, unless the actor's own rollout on the true simulator (``horizon``
+    steps of its deterministic actions) ends in a capture and one of ``headings`` directions, held ``hold`` steps
+    and then the actor, does not; then the best such direction. The labels it gives differ from the actor's own
+    actions only where the actor is about to be caught, so a DAgger round teaches those states and leaves the rest.
+
+    It needs the actor: :meth:`policy` binds it (``actions``: a batch of observations to the actor's deterministic
+    actions). Not deployable, and not a planner of what the evader senses: it neither plays alone nor scaffolds."""
+
+    headings: int = 8
+    horizon: int = 20
+    hold: int = 5
+    name: str = "oracle_anchored"
+
+    def __post_init__(self):
+        checks.integer("headings", self.headings, low=1, high=MAX_HEADINGS)
+        checks.integer("horizon", self.horizon, low=1, high=MAX_HORIZON)
+        checks.integer("hold", self.hold, low=1, high=self.horizon)
+
+    def action(self, sensed):
+        raise ValueError("planner=oracle_anchored corrects a trained actor on the true simulator: it is a "
+                         "distillation's teacher only (train.distil_teacher=oracle_anchored)")
+
+    def policy(self, actions) -> AnchoredPolicy:
+        """The teacher for the actor whose deterministic actions ``actions(obs_batch)`` gives."""
+        return AnchoredPolicy(self, actions)
+
+
+class AnchoredPolicy:
+    """:class:`AnchoredOracle` bound to an actor: ``act(obs, envs)`` as every policy of cep.agents.policies does;
+    ``steps`` and ``corrected`` count the states asked about and those it corrected."""
+
+    label = "oracle_anchored"
+
+    def __init__(self, oracle: AnchoredOracle, actions):
+        self.oracle, self.actions = oracle, actions
+        angles = 2 * np.pi * np.arange(oracle.headings) / oracle.headings
+        self._directions = [as_action(math.cos(a), math.sin(a)) for a in angles]
+        self._scratch: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+        self.steps = self.corrected = 0
+
+    def act(self, obs, envs):
+        own = np.asarray(self.actions(obs), dtype=np.float32).copy()
+        envs = [env.unwrapped for env in envs]
+        snapshots = [env.snapshot() for env in envs]
+        scratch = [self._scratch.get(env) or self._scratch.setdefault(env, env.spawn()) for env in envs]
+        scores = self._rollouts(scratch, snapshots, [None] * len(envs))  # every actor's own rollout, in lockstep
+        corrected = np.zeros(len(envs), dtype=bool)
+        for i, score in enumerate(scores):
+            if score[0] > 0:
+                continue
+            tried = self._rollouts([scratch[i]] * len(self._directions), [snapshots[i]] * len(self._directions),
+                                   self._directions, one_env=True)
+            best = max(range(len(tried)), key=lambda k: tried[k])
+            if tried[best][0] > 0:
+                own[i], corrected[i] = self._directions[best], True
+        self.steps, self.corrected = self.steps + len(envs), self.corrected + int(corrected.sum())
+        return own, corrected
+
+    def _rollouts(self, envs, snapshots, first, one_env: bool = False) -> list[tuple]:
+        """Each env restored to its snapshot and played ``horizon`` steps: ``first[i]`` held ``hold`` steps (None:
+        the actor from the start), then the actor; the actor's actions of the live envs in one batch a step.
+        ``one_env``: every rollout is of the same env, played one after another."""
+        oracle = self.oracle
+        if one_env:
+            return [self._rollouts([env], [snapshot], [start])[0] for env, snapshot, start in
+                    zip(envs, snapshots, first)]
+        obs = [env.restore(snapshot)[0] for env, snapshot in zip(envs, snapshots)]
+        scores: list = [None] * len(envs)
+        for k in range(1, oracle.horizon + 1):
+            live = [i for i, score in enumerate(scores) if score is None]
+            if not live:
+                break
+            need = [i for i in live if first[i] is None or k > oracle.hold]
+            chosen = dict(zip(need, self.actions(np.stack([obs[i] for i in need])))) if need else {}
+            for i in live:
+                obs[i], _, _, truncated, info = envs[i].step(chosen[i] if i in chosen else first[i])
+                scores[i] = step_score(envs[i], info, truncated, k, oracle.horizon)
+        return scores

@@ -18,7 +18,8 @@ seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echo
 ``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one before, the
 validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
-senses). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
+senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
+actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
 then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
 study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
 outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
@@ -64,6 +65,7 @@ LEARNED = {
     "mixture_v1": ("mixture_v1", "actor"),
     "mixture_iterated": ("mixture_iterated", "actor"),
     "oracle_distil": ("oracle_distil", "actor"),
+    "oracle_anchored": ("oracle_anchored", "actor"),
 }
 #: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
 SCREENED = ("mixture_motion", "mixture_v1")
@@ -71,10 +73,13 @@ SCREENED = ("mixture_motion", "mixture_v1")
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
            "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1",
            "mixture_iterated": "study/mixture_iterated"}
-#: oracle_distil: the actor_alone run of its seed distilled again (scripts/distil.py), DAgger labelled by the oracle
-#: at budget 20 on the ten V' = 1 cells against the interceptors, 3 rounds of 200 episodes
-ORACLE_DISTIL = ["train.distil_teacher=oracle_20", "train.distil_rounds=3", "train.distil_episodes=200",
-                 "train.cells=table1_v1", "pursuit=intercept"]
+#: the runs distilled again from another row's run of the same seed (scripts/distil.py): row -> (that row, the
+#: overrides). oracle_distil: the actor_alone run, DAgger labelled by the oracle at budget 20; oracle_anchored: the
+#: mixture_iterated run, labelled by the anchored oracle (its actor's own actions, corrected where it is about to be
+#: caught); each 3 rounds of 200 episodes on the ten V' = 1 cells against the interceptors
+ON_THE_V1_CELLS = ["train.distil_rounds=3", "train.distil_episodes=200", "train.cells=table1_v1", "pursuit=intercept"]
+DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20", *ON_THE_V1_CELLS]),
+             "oracle_anchored": ("mixture_iterated", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS])}
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
@@ -95,18 +100,21 @@ def find_run(args, row: str, seed: int) -> Path:
     return args.work / "runs" / name
 
 
-def base_step(steps: list[Step], seed: int) -> tuple[str, ...]:
-    """The actor_alone training a run of ``seed`` starts from, where it is among ``steps`` (else it is done)."""
-    name = f"train_actor_alone_{seed}"
+def base_step(steps: list[Step], base: str, seed: int) -> tuple[str, ...]:
+    """The training of ``base`` a run of ``seed`` starts from, where it is among ``steps`` (else it is done)."""
+    name = f"train_{base}_{seed}"
     return (name,) if any(step.name == name for step in steps) else ()
 
 
 def trainings(args) -> list[Step]:
-    """The study's own runs still to train (or to resume), finetune after the actor_alone run it starts from."""
+    """The study's own runs still to train (or to resume), each after the run it starts from (finetune's and the
+    distilled rows' base, trained too where the rows need it)."""
     steps = []
+    needed = {LEARNED[row][0] for row in args.rows} | {DISTILLED[row][0] for row in args.rows if row in DISTILLED}
+    needed |= {"actor_alone"} if "finetune" in args.rows else set()
     for seed in args.seeds:
         for name, experiment in METHODS.items():
-            if not any(LEARNED[row][0] == name for row in args.rows):
+            if name not in needed:
                 continue
             folder = find_run(args, name if name in LEARNED else "actor_alone", seed)
             if (folder / "model.zip").is_file() and (folder / "metrics.json").is_file() or \
@@ -115,19 +123,20 @@ def trainings(args) -> list[Step]:
             extra, after = [], ()
             if name == "finetune":
                 base = find_run(args, "actor_alone", seed)
-                extra, after = [f"train.init_from={base}"], base_step(steps, seed)
+                extra, after = [f"train.init_from={base}"], base_step(steps, "actor_alone", seed)
             resume = (folder / "checkpoints").is_dir()
             train = command("cep.train", f"resume={folder}") if resume else command(
                 "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
                 "train.progress_bar=false", f"hydra.run.dir={folder}")
             steps.append(Step(f"train_{name}_{seed}", train, after))
-        folder = find_run(args, "oracle_distil", seed)
-        if "oracle_distil" in args.rows and not (folder / "model.zip").is_file():
-            base = find_run(args, "actor_alone", seed)
-            after = base_step(steps, seed)
-            shutil.rmtree(folder, ignore_errors=True)  # scripts/distil.py writes a new folder: an unfinished one again
-            steps.append(Step(f"distil_oracle_{seed}", [sys.executable, str(ROOT / "scripts" / "distil.py"), str(base),
-                                                        str(folder), *ORACLE_DISTIL], after))
+        for row, (base_row, overrides) in DISTILLED.items():
+            folder = find_run(args, row, seed)
+            if row in args.rows and not (folder / "model.zip").is_file():
+                base = find_run(args, base_row, seed)
+                shutil.rmtree(folder, ignore_errors=True)  # scripts/distil.py writes a new folder: an unfinished one
+                steps.append(Step(f"distil_{row}_{seed}", [sys.executable, str(ROOT / "scripts" / "distil.py"),
+                                                           str(base), str(folder), *overrides],
+                                  base_step(steps, base_row, seed)))
     return steps
 
 

@@ -362,7 +362,7 @@ def per_cell_table(found: list[dict], strategy: str) -> list[str]:
                 for c in cells])
     return [f"## {strategy}: every cell played", "", "Escape % per cell (+ / = / -: strictly above, tied with, "
             "strictly below the best planner of the cell, McNemar's exact test on the same episodes).", "",
-            *markdown_table(["row", "seed", *cells], rows), ""]
+            *markdown_table([f"row ({strategy})", "seed", *cells], rows), ""]  # a header no other table has
 
 
 def main(argv=None) -> None:

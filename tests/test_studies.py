@@ -173,12 +173,14 @@ def test_the_benchmark_trains_what_is_missing_after_the_actor_alone_run_it_start
     done.mkdir(parents=True)
     (done / "model.zip").write_bytes(b"")
     (done / "metrics.json").write_text("{}")
-    args = benchmark.argparse.Namespace(seeds=[1, 2], rows=["finetune", "oracle_distil", "oracle_anchored"],
+    args = benchmark.argparse.Namespace(seeds=[1, 2], rows=["finetune", "oracle_distil", "oracle_anchored_2"],
                                         work=tmp_path / "work", reuse=tmp_path / "reuse", train_override=[])
     steps = {step.name: step for step in benchmark.trainings(args)}
     assert set(steps) == {"train_finetune_1", "distil_oracle_distil_1", "train_actor_alone_2", "train_finetune_2",
                           "distil_oracle_distil_2", "train_mixture_iterated_1", "train_mixture_iterated_2",
-                          "distil_oracle_anchored_1", "distil_oracle_anchored_2"}  # each base trained too
+                          "distil_oracle_anchored_1", "distil_oracle_anchored_2", "distil_oracle_anchored_2_1",
+                          "distil_oracle_anchored_2_2"}  # each base trained too, the bases' bases as well
+    assert steps["distil_oracle_anchored_2_2"].after == ("distil_oracle_anchored_2",)
     assert steps["train_finetune_1"].after == () and steps["distil_oracle_distil_1"].after == ()  # its base is done
     assert steps["train_finetune_2"].after == ("train_actor_alone_2",) == steps["distil_oracle_distil_2"].after
     assert steps["distil_oracle_anchored_1"].after == ("train_mixture_iterated_1",)

@@ -19,7 +19,8 @@ seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echo
 validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
 senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
-actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not). A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
+actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
+``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
 then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
 study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
 outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
@@ -66,6 +67,7 @@ LEARNED = {
     "mixture_iterated": ("mixture_iterated", "actor"),
     "oracle_distil": ("oracle_distil", "actor"),
     "oracle_anchored": ("oracle_anchored", "actor"),
+    "oracle_anchored_2": ("oracle_anchored_2", "actor"),
 }
 #: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
 SCREENED = ("mixture_motion", "mixture_v1")
@@ -79,7 +81,9 @@ METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "ju
 #: caught); each 3 rounds of 200 episodes on the ten V' = 1 cells against the interceptors
 ON_THE_V1_CELLS = ["train.distil_rounds=3", "train.distil_episodes=200", "train.cells=table1_v1", "pursuit=intercept"]
 DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20", *ON_THE_V1_CELLS]),
-             "oracle_anchored": ("mixture_iterated", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS])}
+             "oracle_anchored": ("mixture_iterated", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS]),
+             # the same again from oracle_anchored's actor: the oracle corrects the corrected actor
+             "oracle_anchored_2": ("oracle_anchored", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS])}
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
@@ -101,8 +105,9 @@ def find_run(args, row: str, seed: int) -> Path:
 
 
 def base_step(steps: list[Step], base: str, seed: int) -> tuple[str, ...]:
-    """The training of ``base`` a run of ``seed`` starts from, where it is among ``steps`` (else it is done)."""
-    name = f"train_{base}_{seed}"
+    """The training (or distillation) of ``base`` a run of ``seed`` starts from, where it is among ``steps`` (else
+    it is done)."""
+    name = f"{'distil' if base in DISTILLED else 'train'}_{base}_{seed}"
     return (name,) if any(step.name == name for step in steps) else ()
 
 
@@ -110,8 +115,10 @@ def trainings(args) -> list[Step]:
     """The study's own runs still to train (or to resume), each after the run it starts from (finetune's and the
     distilled rows' base, trained too where the rows need it)."""
     steps = []
-    needed = {LEARNED[row][0] for row in args.rows} | {DISTILLED[row][0] for row in args.rows if row in DISTILLED}
-    needed |= {"actor_alone"} if "finetune" in args.rows else set()
+    rows = set(args.rows)
+    while any(row in DISTILLED and DISTILLED[row][0] not in rows for row in rows):  # a distilled row's base too
+        rows |= {DISTILLED[row][0] for row in rows if row in DISTILLED}
+    needed = {LEARNED[row][0] for row in rows} | ({"actor_alone"} if "finetune" in rows else set())
     for seed in args.seeds:
         for name, experiment in METHODS.items():
             if name not in needed:
@@ -129,9 +136,9 @@ def trainings(args) -> list[Step]:
                 "cep.train", f"experiment={experiment}", f"seed={seed}", *extra, *args.train_override,
                 "train.progress_bar=false", f"hydra.run.dir={folder}")
             steps.append(Step(f"train_{name}_{seed}", train, after))
-        for row, (base_row, overrides) in DISTILLED.items():
+        for row, (base_row, overrides) in DISTILLED.items():  # in order: a base before what is distilled from it
             folder = find_run(args, row, seed)
-            if row in args.rows and not (folder / "model.zip").is_file():
+            if row in rows and not (folder / "model.zip").is_file():
                 base = find_run(args, base_row, seed)
                 shutil.rmtree(folder, ignore_errors=True)  # scripts/distil.py writes a new folder: an unfinished one
                 steps.append(Step(f"distil_{row}_{seed}", [sys.executable, str(ROOT / "scripts" / "distil.py"),

@@ -188,6 +188,23 @@ def test_the_benchmark_trains_what_is_missing_after_the_actor_alone_run_it_start
     assert "train.distil_teacher=oracle_anchored" in steps["distil_oracle_anchored_2"].command
 
 
+def test_the_benchmark_pairs_each_method_with_the_run_it_starts_from(tmp_path, study):
+    benchmark = study("benchmark")
+    args = benchmark.argparse.Namespace(bank="tuning", episodes=4, seeds=[0], out=tmp_path, work=tmp_path / "work",
+                                        reuse=tmp_path / "reuse")
+    target = ("intercept", (1.0, 1.0, 50))
+    played = {"pfm": [0, 0, 1, 1], "mixture": [0, 0, 0, 1], "mixture_iterated": [1, 1, 1, 1]}
+    outcomes = {benchmark.key(row, None if row == "pfm" else 0, *target): {
+        "episodes": 4, "escaped": bits([bool(f) for f in flags]), "captured": bits([not f for f in flags])}
+        for row, flags in played.items()}
+    summary = benchmark.report(args, outcomes)
+    assert summary["against_base"] == [{"row": "mixture_iterated", "base": "mixture", "seed": 0, "escape_pct": 100.0,
+                                         "base_pct": 25.0, "only_row": 3, "only_base": 0, "p": 0.25,
+                                         "verdict": "tied"}]  # McNemar's exact: 2 * 0.5^3
+    assert "| mixture_iterated | mixture | 0 | 100 | 25 | 3 / 0 | 0.25 | tied |" in (
+        tmp_path / "benchmark.md").read_text()
+
+
 def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdict(study):
     benchmark = study("benchmark")
     found = [{"strategy": "intercept", "cell": "V1.0_R1.0_m10", "row": "search", "seed": None, "escape_pct": 99.0},

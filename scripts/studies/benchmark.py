@@ -87,7 +87,11 @@ DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20",
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
-TARGET = ("intercept", cell_folder((1.0, 1.0, 50)))
+TARGET_CELL = ("intercept", (1.0, 1.0, 50))  # (strategy, cell) as key() takes them
+TARGET = (TARGET_CELL[0], cell_folder(TARGET_CELL[1]))
+#: the methods that start from another row's run of the same seed: row -> that row
+BASES = {"finetune": "actor_alone", "mixture_iterated": "mixture",
+         **{row: base for row, (base, _) in DISTILLED.items()}}
 
 
 def key(row: str, seed: int | None, strategy: str, cell: tuple) -> str:
@@ -271,9 +275,40 @@ def report(args, outcomes: dict) -> dict:
     summary = {"bank": args.bank, "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
                                                                      "escape_pct": 85.0}, "cells": cells_out,
                "runs": trained_runs(args)}
+    summary["against_base"] = against_base(args, escapes)
     write_json(summary, args.out / "benchmark.json")
-    (args.out / "benchmark.md").write_text(markdown_report(args, cells_out, ceiling))
+    (args.out / "benchmark.md").write_text(markdown_report(args, cells_out, ceiling) + base_table(
+        summary["against_base"]))
     return summary
+
+
+def against_base(args, escapes) -> list[dict]:
+    """Each method that starts from another row's run, paired with that run of the same seed in the target's cell
+    (McNemar's exact test on the same episodes): does the method add to what it starts from?"""
+    found = []
+    for row, base in BASES.items():
+        for seed in args.seeds:
+            mine, theirs = (escapes(key(r, seed, *TARGET_CELL)) for r in (row, base))
+            if mine is None or theirs is None:
+                continue
+            test = paired(mine, theirs)
+            found.append({"row": row, "base": base, "seed": seed, "escape_pct": round(100 * sum(mine) / len(mine), 2),
+                          "base_pct": round(100 * sum(theirs) / len(theirs), 2), "only_row": test.only_policy,
+                          "only_base": test.only_baseline, "p": test.p, "verdict": test.verdict})
+    return found
+
+
+def base_table(found: list[dict]) -> str:
+    if not found:
+        return ""
+    return "\n".join(["", "## Each method against the run it starts from", "",
+                      f"{TARGET[0]}, {TARGET[1]}: each method's actor alone and its base's, of the same seed, on the "
+                      "same episodes (McNemar's exact test, p < 0.05; only: the episodes one of them alone escapes).",
+                      "", *markdown_table(["row", "base", "seed", "escape %", "base's", "only row / only base", "p",
+                                           "vs base"],
+                                          [[e["row"], e["base"], e["seed"], f"{e['escape_pct']:g}",
+                                            f"{e['base_pct']:g}", f"{e['only_row']} / {e['only_base']}",
+                                            f"{e['p']:.3g}", e["verdict"]] for e in found]), ""])
 
 
 def default_rows(bank: str) -> list[str]:

@@ -215,7 +215,7 @@ def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdic
               "verdict": "tied"},
              {"strategy": "guard", "cell": "V1.0_R1.0_m50", "row": "pfm", "seed": None, "escape_pct": 80.0}]
     lines = benchmark.per_cell_table(found, "intercept")
-    assert "| row (intercept) | seed | V1.0_R1.0_m10 | V1.0_R1.0_m50 |" in lines  # the cells played, in the studies' order
+    assert "| row (intercept) | seed | V1.0_R1.0_m10 | V1.0_R1.0_m50 |" in lines  # the cells played, in order
     assert "| search | - | 99 | 53 |" in lines and "| mixture | 1 | 98.5 = | 71.2 + |" in lines
     assert benchmark.per_cell_table(found, "guard") == []  # one cell: the target's table says it all
 

@@ -139,7 +139,7 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
                                                               rounds, walls)
             log.info("distillation: round %d of %d sealed (%d labelled states)", round_ + 1, train.distil_rounds,
                      len(x))
-    corrected = getattr(teacher_policy, "corrected", None)  # a correcting teacher: how often, in the rounds labelled here
+    corrected = getattr(teacher_policy, "corrected", None)  # a correcting teacher: how often, in the rounds run here
     return {"rounds": train.distil_rounds, "states": rounds[-1]["states"] if rounds else 0,
             "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds, "rounds_wall_s": walls,
             "wall_s": round(sum(walls), 2), "segment_wall_s": round(time.perf_counter() - start, 2),

@@ -20,9 +20,9 @@ validated best kept); and ``oracle_distil``, the actor_alone run's actor taught 
 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
 senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
 actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
-``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it says deployed. A run is found in --work/runs/<row>_seed<k>,
-then results/paper/models/ (the committed models), then the reproduction's folder (--reuse); a missing one of the
-study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
+``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it
+says deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models),
+then the reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
 outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
 file lacks. Each learned row is paired with the best deployable planner of its column and cell on the same episodes
 (McNemar's exact test, p < 0.05), and scored by the share of the gap between that planner and the oracle's largest
@@ -383,8 +383,9 @@ def coverage_table(args, found: list[dict]) -> list[str]:
         rows.append([row, *(f"{n}/{expected}" for n in counts)])
         played, whole = played + sum(counts), whole + expected * len(STRATEGIES)
     return ["## Coverage", "", f"(seed, cell) played of each row's seeds (a learned row: "
-            f"{', '.join(map(str, args.seeds))}) x the {len(CELLS)} cells, per column: {played} of {whole} in all (`python scripts/studies/benchmark.py` "
-            "plays the rest).", "", *markdown_table(["row", *STRATEGIES], rows), ""]
+            f"{', '.join(map(str, args.seeds))}) x the {len(CELLS)} cells, per column: {played} of {whole} in all "
+            "(`python scripts/studies/benchmark.py` plays the rest).", "",
+            *markdown_table(["row", *STRATEGIES], rows), ""]
 
 
 def per_cell_table(found: list[dict], strategy: str) -> list[str]:

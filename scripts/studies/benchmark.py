@@ -10,23 +10,23 @@ results/benchmark/.
         --strategies intercept                                  # choosing between methods: the tuning bank
 
 Rows: PFM and the heading search (deployable planners); the oracle at its budgets (read from results/oracle/, never
-played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and IAC
-trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
-beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
-seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
+played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and
+IAC trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that
+learn beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the
+same seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
 ``mixture_v1`` (trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and
 ``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one before, the
 validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
 senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
 actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
-``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it
-says deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models),
-then the reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell) is 1000 episodes (--episodes), their
-outcomes kept as bits in results/benchmark/outcomes.json the moment they are played, so a re-run plays only what that
-file lacks. Each learned row is paired with the best deployable planner of its column and cell on the same episodes
-(McNemar's exact test, p < 0.05), and scored by the share of the gap between that planner and the oracle's largest
-budget it closes.
+``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it says
+deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the
+reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed,
+strategy, cell) is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the
+moment they are played, so a re-run plays only what that file lacks. Each learned row is paired with the best
+deployable planner of its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the
+share of the gap between that planner and the oracle's largest budget it closes.
 """
 
 from __future__ import annotations

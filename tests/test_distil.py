@@ -193,8 +193,10 @@ def test_the_anchored_oracle_teaches_the_frozen_actors_own_actions_but_where_it_
     directions = np.array([(np.cos(a), np.sin(a)) for a in 2 * np.pi * np.arange(8) / 8], dtype=np.float32)
     headings = np.array([np.abs(directions - label).max(axis=1).min() < 1e-6 for label in labels])
     assert info["rounds"] == 2 and len(labels) > 0 and kept.mean() > 0.5 and np.all(kept | headings)
-    assert 0 <= info["corrected_states"] <= info["states"] and "corrected_states" not in distil_deployed(
-        _model(cfg, 2, tmp_path), teacher, smoke("pursuers=10", *DISTIL, "train.distil_rounds=1"))
+    assert info["corrected_states"] == sum(r["corrected"] for r in info["per_round"]) <= info["states"]
+    assert info["per_round"][0]["corrected"] == int((~kept).sum())  # round 0: every label not the actor's own
+    assert "corrected_states" not in distil_deployed(_model(cfg, 2, tmp_path), teacher, smoke(
+        "pursuers=10", *DISTIL, "train.distil_rounds=1"))
 
 
 def test_expert_iteration_distils_each_iterations_deployed_policy_and_keeps_the_validated_best(root, smoke,

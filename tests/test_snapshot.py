@@ -239,8 +239,12 @@ def test_the_anchored_oracle_corrects_only_an_actor_about_to_be_caught_and_with_
                 assert any(np.allclose(labels[i], d, atol=1e-6) for d in directions)
             else:
                 np.testing.assert_array_equal(labels[i], actor(obs[i:i + 1])[0])
+                if caught:  # kept although caught: no heading escapes the capture either
+                    assert all(rollout(env, before[i], np.array(d, dtype=np.float32), actor, oracle)
+                               for d in directions)
         obs = np.stack([env.step(labels[i])[0] for i, env in enumerate(envs)])
     assert seen[True] > 0 and seen[False] > 0  # both kinds of state were met
+    assert (teacher.corrected, teacher.steps) == (seen[True], seen[True] + seen[False])
 
 
 def test_the_anchored_oracle_is_a_distillations_teacher_only(compose, smoke):

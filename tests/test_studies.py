@@ -149,6 +149,8 @@ def test_the_benchmark_keeps_each_outcome_as_bits_pairs_with_the_best_planner_an
     with pytest.raises(SystemExit) as replayed:
         benchmark.main([*argv, "--replay"])
     assert replayed.value.code == "1 differing: pfm/-/intercept/V1.0_R1.0_m10"
+    with pytest.raises(SystemExit, match="nothing to replay"):  # no record of 5 episodes: not a pass
+        benchmark.main([*argv, "--replay", "--episodes", "5"])
     (tmp_path / "outcomes.json").write_text(json.dumps(outcomes))
     tuning = tmp_path / "tuning"  # the same rows on the tuning bank: other episodes, their own file, no oracle
     benchmark.main([*argv[:-2], "--bank", "tuning", "--out", str(tuning), "--rows", "pfm"])
@@ -186,6 +188,13 @@ def test_the_benchmark_trains_what_is_missing_after_the_actor_alone_run_it_start
     assert steps["distil_oracle_anchored_1"].after == ("train_mixture_iterated_1",)
     assert f"train.init_from={done}" in steps["train_finetune_1"].command
     assert "train.distil_teacher=oracle_anchored" in steps["distil_oracle_anchored_2"].command
+    distilled = tmp_path / "work" / "runs" / "oracle_anchored_2_seed1"  # distilled already: its bases are not needed
+    distilled.mkdir(parents=True)
+    (distilled / "model.zip").write_bytes(b"")
+    args.rows = benchmark.default_rows("test")  # the planners among them
+    steps = {step.name for step in benchmark.trainings(args)}
+    assert "distil_oracle_anchored_2_2" in steps and "distil_oracle_anchored_2_1" not in steps
+    assert not any("pfm" in name or "search" in name for name in steps)
 
 
 def test_the_benchmark_pairs_each_method_with_the_run_it_starts_from(tmp_path, study):

@@ -384,7 +384,7 @@ class Config:
         checks.require(self.agent.name == "planner" or getattr(planner, "plan", None) is None, "planner",
                        self.planner.get("_target_"), "plans on the true simulator (it sees everything, so it cannot "
                        "teach what the evader senses): it plays alone, agent=planner")
-        checks.require(getattr(planner, "policy", None) is None, "planner", self.planner.get("_target_"),
+        checks.require(not getattr(planner, "corrects_actor", False), "planner", self.planner.get("_target_"),
                        "corrects a trained actor on the true simulator: it is a distillation's teacher only "
                        "(train.distil_teacher)")
 

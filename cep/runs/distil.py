@@ -78,8 +78,9 @@ def action_loss(pred, target, kind: str):
 def planner_teacher(planner, teacher):
     """A planner as a distillation's teacher: one that corrects an actor (the anchored oracle) bound to ``teacher``'s
     (the frozen model's) actor, any other playing as it plays alone."""
-    bind = getattr(planner, "policy", None)
-    return PlannerPolicy(planner) if bind is None else bind(lambda obs: deterministic_actions(teacher, obs))
+    if getattr(planner, "corrects_actor", False):
+        return planner.policy(lambda obs: deterministic_actions(teacher, obs))
+    return PlannerPolicy(planner)
 
 
 def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = None) -> dict:
@@ -113,6 +114,7 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     for round_ in range(len(rounds), train.distil_rounds):
         round_start = time.perf_counter()
         labeller = Labeller(teacher_policy, student, play_teacher=round_ == 0)
+        corrected_before = getattr(teacher_policy, "corrected", None)
         drawn = draw.integers(0, len(cells), train.distil_episodes)
         for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
             n = int((drawn == c).sum())
@@ -133,17 +135,19 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
                 loss.backward()
                 optimizer.step()
         rounds.append({"states": len(x), "mse_before": round(before, 6), "mse": round(fit_error(x, y), 6)})
+        if corrected_before is not None:  # a correcting teacher: the round's labels it corrected
+            rounds[-1]["corrected"] = teacher_policy.corrected - corrected_before
         walls.append(round(time.perf_counter() - round_start, 2))
         if progress is not None:
             Round(round_, observations[-1], labels[-1]).seal(progress, actor, optimizer, draw, batches, next_seed,
                                                               rounds, walls)
             log.info("distillation: round %d of %d sealed (%d labelled states)", round_ + 1, train.distil_rounds,
                      len(x))
-    corrected = getattr(teacher_policy, "corrected", None)  # a correcting teacher: how often, in the rounds run here
+    corrected = [r["corrected"] for r in rounds if "corrected" in r]
     return {"rounds": train.distil_rounds, "states": rounds[-1]["states"] if rounds else 0,
             "mse": rounds[-1]["mse"] if rounds else None, "per_round": rounds, "rounds_wall_s": walls,
             "wall_s": round(sum(walls), 2), "segment_wall_s": round(time.perf_counter() - start, 2),
-            **({} if corrected is None else {"corrected_states": corrected})}
+            **({"corrected_states": sum(corrected)} if corrected else {})}
 
 
 class Round:

@@ -79,17 +79,19 @@ METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "ju
 #: overrides). oracle_distil: the actor_alone run, DAgger labelled by the oracle at budget 20; oracle_anchored: the
 #: mixture_iterated run, labelled by the anchored oracle (its actor's own actions, corrected where it is about to be
 #: caught); each 3 rounds of 200 episodes on the ten V' = 1 cells against the interceptors
-ON_THE_V1_CELLS = ["train.distil_rounds=3", "train.distil_episodes=200", "train.cells=table1_v1", "pursuit=intercept"]
-DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20", *ON_THE_V1_CELLS]),
-             "oracle_anchored": ("mixture_iterated", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS]),
-             # the same again from oracle_anchored's actor: the oracle corrects the corrected actor
-             "oracle_anchored_2": ("oracle_anchored", ["train.distil_teacher=oracle_anchored", *ON_THE_V1_CELLS])}
+DAGGER_ON_THE_V1_CELLS = ["train.distil_rounds=3", "train.distil_episodes=200", "train.cells=table1_v1",
+                          "pursuit=intercept"]
+ANCHORED = ["train.distil_teacher=oracle_anchored", *DAGGER_ON_THE_V1_CELLS]
+DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20", *DAGGER_ON_THE_V1_CELLS]),
+             "oracle_anchored": ("mixture_iterated", ANCHORED),
+             "oracle_anchored_2": ("oracle_anchored", ANCHORED)}  # the oracle correcting the corrected actor
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
-#: every strategy of conf/pursuit/ but the learned one (its model is item 4's, not yet trained)
+#: every strategy of conf/pursuit/ but ``learned`` (a template that needs a model path; strongest is its trained one)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
-TARGET_CELL = ("intercept", (1.0, 1.0, 50))  # (strategy, cell) as key() takes them
-TARGET = (TARGET_CELL[0], cell_folder(TARGET_CELL[1]))
-#: the methods that start from another row's run of the same seed: row -> that row
+TARGET_KEY = ("intercept", (1.0, 1.0, 50))  # the target's (strategy, cell) as key() takes them
+TARGET = (TARGET_KEY[0], cell_folder(TARGET_KEY[1]))
+#: the methods that start from another row's run of the same seed: row -> that row (mixture_iterated: the mixture
+#: training of the same seed and settings, its distillation iterated)
 BASES = {"finetune": "actor_alone", "mixture_iterated": "mixture",
          **{row: base for row, (base, _) in DISTILLED.items()}}
 
@@ -115,15 +117,26 @@ def base_step(steps: list[Step], base: str, seed: int) -> tuple[str, ...]:
     return (name,) if any(step.name == name for step in steps) else ()
 
 
+def rows_to_train(args, seed: int) -> set[str]:
+    """The learned rows of --rows whose run of ``seed`` has no model, and the base runs those start from that have none
+    either (a base's base too)."""
+    missing = {row for row in args.rows if row in LEARNED and not (find_run(args, row, seed) / "model.zip").is_file()}
+    while True:
+        bases = {DISTILLED[row][0] if row in DISTILLED else "actor_alone" for row in missing
+                 if row in DISTILLED or row == "finetune"}
+        more = {b for b in bases if b not in missing and not (find_run(args, b, seed) / "model.zip").is_file()}
+        if not more:
+            return missing
+        missing |= more
+
+
 def trainings(args) -> list[Step]:
     """The study's own runs still to train (or to resume), each after the run it starts from (finetune's and the
     distilled rows' base, trained too where the rows need it)."""
     steps = []
-    rows = set(args.rows)
-    while any(row in DISTILLED and DISTILLED[row][0] not in rows for row in rows):  # a distilled row's base too
-        rows |= {DISTILLED[row][0] for row in rows if row in DISTILLED}
-    needed = {LEARNED[row][0] for row in rows} | ({"actor_alone"} if "finetune" in rows else set())
     for seed in args.seeds:
+        rows = rows_to_train(args, seed)
+        needed = {LEARNED[row][0] for row in rows}
         for name, experiment in METHODS.items():
             if name not in needed:
                 continue
@@ -207,16 +220,16 @@ def to_play(args, outcomes: dict) -> list[tuple]:
     return todo
 
 
-def replay(args, outcomes: dict) -> list[str]:
-    """The recorded (row, seed, strategy, cell) of the selection whose runs exist, played again; the keys of those
-    whose escapes or captures differ from the record (printed with the count replayed)."""
+def replay(args, outcomes: dict) -> tuple[int, list[str]]:
+    """The recorded (row, seed, strategy, cell) of the selection whose runs exist, played again: how many, and the
+    keys of those whose escapes or captures differ from the record."""
     items = [item for item in to_play(args, {}) if outcomes.get(key(*item), {}).get("episodes") == args.episodes]
     differing = []
     for _, (name, record) in in_processes(play, [(args, *item, "replay") for item in items], args.jobs):
         if (record["escaped"], record["captured"]) != (outcomes[name]["escaped"], outcomes[name]["captured"]):
             differing.append(name)
     print(f"{len(items)} replayed, {len(differing)} differing from outcomes.json", flush=True)
-    return sorted(differing)
+    return len(items), sorted(differing)
 
 
 def oracle_ceiling() -> dict:
@@ -288,7 +301,7 @@ def against_base(args, escapes) -> list[dict]:
     found = []
     for row, base in BASES.items():
         for seed in args.seeds:
-            mine, theirs = (escapes(key(r, seed, *TARGET_CELL)) for r in (row, base))
+            mine, theirs = (escapes(key(r, seed, *TARGET_KEY)) for r in (row, base))
             if mine is None or theirs is None:
                 continue
             test = paired(mine, theirs)
@@ -439,8 +452,9 @@ def main(argv=None) -> None:
     path = args.out / "outcomes.json"
     outcomes = json.loads(path.read_text()) if path.is_file() else {}
     if args.replay:
-        differing = replay(args, outcomes)
-        raise SystemExit(f"{len(differing)} differing: {', '.join(differing)}" if differing else 0)
+        replayed, differing = replay(args, outcomes)
+        raise SystemExit(f"{len(differing)} differing: {', '.join(differing)}" if differing else 0 if replayed else
+                         "nothing to replay: no recorded outcome of --episodes episodes among the runs selected")
     if not args.report_only:
         if not args.no_train:
             run_steps(trainings(args), args.jobs, runner(ROOT))

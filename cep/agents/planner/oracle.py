@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import weakref
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -121,6 +122,8 @@ class AnchoredOracle:
     horizon: int = 20
     hold: int = 5
     name: str = "oracle_anchored"
+    #: what the distillation and the config recognise a correcting teacher by (it binds to an actor: :meth:`policy`)
+    corrects_actor: ClassVar[bool] = True
 
     def __post_init__(self):
         checks.integer("headings", self.headings, low=1, high=MAX_HEADINGS)

@@ -21,6 +21,12 @@ from cep.sim import checks
 MAX_HEADINGS, MAX_HORIZON = 360, 300
 
 
+def evenly_spaced(headings: int) -> list[np.ndarray]:
+    """``headings`` unit actions evenly spaced from +x, counter-clockwise: what both oracles try."""
+    angles = 2 * np.pi * np.arange(headings) / headings
+    return [as_action(math.cos(a), math.sin(a)) for a in angles]
+
+
 @dataclass
 class Oracle:
     """Of ``headings`` directions evenly spaced from +x, the one whose rollout on the true simulator does best: the
@@ -52,8 +58,7 @@ class Oracle:
         checks.integer("replan", self.replan, low=1, high=self.horizon)
         checks.require(self.then is None or callable(getattr(self.then, "action", None)), "then", self.then,
                        "must be None or a planner (an object with action(sensed))")
-        angles = 2 * np.pi * np.arange(self.headings) / self.headings
-        self._directions = [as_action(math.cos(a), math.sin(a)) for a in angles]
+        self._directions = evenly_spaced(self.headings)
 
     @property
     def budget(self) -> int:
@@ -147,8 +152,7 @@ class AnchoredPolicy:
 
     def __init__(self, oracle: AnchoredOracle, actions):
         self.oracle, self.actions = oracle, actions
-        angles = 2 * np.pi * np.arange(oracle.headings) / oracle.headings
-        self._directions = [as_action(math.cos(a), math.sin(a)) for a in angles]
+        self._directions = evenly_spaced(oracle.headings)
         self._scratch: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
         self.steps = self.corrected = 0
 
@@ -162,22 +166,18 @@ class AnchoredPolicy:
         for i, score in enumerate(scores):
             if score[0] > 0:
                 continue
-            tried = self._rollouts([scratch[i]] * len(self._directions), [snapshots[i]] * len(self._directions),
-                                   self._directions, one_env=True)
+            tried = [self._rollouts([scratch[i]], [snapshots[i]], [d])[0] for d in self._directions]
             best = max(range(len(tried)), key=lambda k: tried[k])
             if tried[best][0] > 0:
                 own[i], corrected[i] = self._directions[best], True
         self.steps, self.corrected = self.steps + len(envs), self.corrected + int(corrected.sum())
         return own, corrected
 
-    def _rollouts(self, envs, snapshots, first, one_env: bool = False) -> list[tuple]:
-        """Each env restored to its snapshot and played ``horizon`` steps: ``first[i]`` held ``hold`` steps (None:
-        the actor from the start), then the actor; the actor's actions of the live envs in one batch a step.
-        ``one_env``: every rollout is of the same env, played one after another."""
+    def _rollouts(self, envs, snapshots, first) -> list[tuple]:
+        """Each env (distinct) restored to its snapshot and played ``horizon`` steps: ``first[i]`` held ``hold``
+        steps (None: the actor from the start), then the actor; the actor's actions of the live envs in one batch
+        a step."""
         oracle = self.oracle
-        if one_env:
-            return [self._rollouts([env], [snapshot], [start])[0] for env, snapshot, start in
-                    zip(envs, snapshots, first)]
         obs = [env.restore(snapshot)[0] for env, snapshot in zip(envs, snapshots)]
         scores: list = [None] * len(envs)
         for k in range(1, oracle.horizon + 1):

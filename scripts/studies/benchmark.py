@@ -90,10 +90,11 @@ ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")
 TARGET_KEY = ("intercept", (1.0, 1.0, 50))  # the target's (strategy, cell) as key() takes them
 TARGET = (TARGET_KEY[0], cell_folder(TARGET_KEY[1]))
-#: the methods that start from another row's run of the same seed: row -> that row (mixture_iterated: the mixture
-#: training of the same seed and settings, its distillation iterated)
-BASES = {"finetune": "actor_alone", "mixture_iterated": "mixture",
-         **{row: base for row, (base, _) in DISTILLED.items()}}
+#: the rows trained from another row's run of the same seed (it must exist first): row -> that row
+STARTS_FROM = {"finetune": "actor_alone", **{row: base for row, (base, _) in DISTILLED.items()}}
+#: each method paired with what it builds on (mixture_iterated: the mixture training of the same seed and settings,
+#: its distillation iterated)
+BASES = {"finetune": "actor_alone", "mixture_iterated": "mixture", **STARTS_FROM}  # in the report's order
 
 
 def key(row: str, seed: int | None, strategy: str, cell: tuple) -> str:
@@ -122,8 +123,7 @@ def rows_to_train(args, seed: int) -> set[str]:
     either (a base's base too)."""
     missing = {row for row in args.rows if row in LEARNED and not (find_run(args, row, seed) / "model.zip").is_file()}
     while True:
-        bases = {DISTILLED[row][0] if row in DISTILLED else "actor_alone" for row in missing
-                 if row in DISTILLED or row == "finetune"}
+        bases = {STARTS_FROM[row] for row in missing if row in STARTS_FROM}
         more = {b for b in bases if b not in missing and not (find_run(args, b, seed) / "model.zip").is_file()}
         if not more:
             return missing

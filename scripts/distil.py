@@ -4,7 +4,8 @@ OUT/config.yaml (the run's, with the train.distil_* values used) and OUT/distil.
 
     python scripts/distil.py RUN OUT [train.distil_rounds=4] [train.distil_episodes=500] [train.distil_epochs=10] \
         [train.distil_lr=1e-4] [train.distil_seed=4000000] [train.distil_loss=mse|direction] \
-        [train.distil_teacher=deployed|<conf/planner option>] [train.cells=default|table1|table1_v1] [pursuit=<option>]
+        [train.distil_teacher=deployed|<conf/planner option>] [train.distil_corrected_weight=1] \
+        [train.cells=default|table1|table1_v1] [pursuit=<option>]
     python -m cep.evaluate model=OUT eval.policy=actor          # the distilled actor alone
 """
 
@@ -25,7 +26,7 @@ from cep.runs.typed_config import with_overrides
 
 #: what a distillation of a finished run may change
 KEYS = ("train.distil_rounds", "train.distil_episodes", "train.distil_epochs", "train.distil_lr", "train.distil_seed",
-        "train.distil_loss", "train.distil_teacher", "train.cells", "pursuit")
+        "train.distil_loss", "train.distil_teacher", "train.distil_corrected_weight", "train.cells", "pursuit")
 
 
 def distil_run(run: Path, out: Path, overrides: list[str]) -> dict:

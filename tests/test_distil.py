@@ -11,7 +11,7 @@ import cep
 from cep.agents.policies import DeployedSR2L, deterministic_actions, load_policy
 from cep.agents.sr2l import SR2L
 from cep.runs.config import ConfigError
-from cep.runs.distil import Labeller, action_loss, distil_deployed
+from cep.runs.distil import Labeller, action_loss, distil_deployed, state_weights
 from cep.runs.records import sha256_file
 from cep.runs.train import BEFORE_DISTIL, build_model, make_vec_env, train
 
@@ -197,6 +197,44 @@ def test_the_anchored_oracle_teaches_the_frozen_actors_own_actions_but_where_it_
     assert info["per_round"][0]["corrected"] == int((~kept).sum())  # round 0: every label not the actor's own
     assert "corrected_states" not in distil_deployed(_model(cfg, 2, tmp_path), teacher, smoke(
         "pursuers=10", *DISTIL, "train.distil_rounds=1"))
+    with np.load(tmp_path / "rounds" / "round_0" / "labels.npz") as saved:  # the flags sealed with the labels
+        np.testing.assert_array_equal(saved["corrected"], ~kept)
+
+
+def test_the_corrected_states_weigh_as_configured_and_a_resumed_weighted_fit_is_the_uninterrupted_one(smoke,
+                                                                                                     tmp_path):
+    np.testing.assert_array_equal(state_weights([np.array([True, False]), np.array([False, True, True])], 30.0,
+                                                "cpu").numpy(), [30, 1, 1, 30, 30])
+    assert state_weights([np.array([True])], 1.0, "cpu") is None  # a plain mean: the unweighted fit bit for bit
+    weighted = smoke("pursuers=10", *DISTIL, "train.distil_teacher=oracle_anchored",
+                     "train.distil_corrected_weight=30")
+    teacher = _model(weighted, 1, tmp_path)
+    whole = _model(weighted, 2, tmp_path)
+    info = distil_deployed(whole, teacher, weighted, progress=tmp_path / "rounds")
+    assert info["corrected_states"] > 0  # else the weight changes nothing and the comparison below means nothing
+    plain = _model(weighted, 2, tmp_path)
+    distil_deployed(plain, teacher, smoke("pursuers=10", *DISTIL, "train.distil_teacher=oracle_anchored"))
+    assert not _same(_state(whole.policy.actor), _state(plain.policy.actor))
+    shutil.rmtree(tmp_path / "rounds" / "round_1")  # stopped after round 0: its flags come back from its folder
+    resumed = _model(weighted, 2, tmp_path)
+    assert distil_deployed(resumed, teacher, weighted, progress=tmp_path / "rounds")["per_round"] == info["per_round"]
+    assert _same(_state(resumed.policy.actor), _state(whole.policy.actor))
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (("train.distil_corrected_weight=0.5",), r"train.distil_corrected_weight=0.5: must be a finite number in "
+                                              r"\[1, 1000\]"),
+    (("train.distil_teacher=oracle_anchored", "train.distil_corrected_weight=1001"),
+     r"train.distil_corrected_weight=1001"),
+    (("train.distil_rounds=1", "train.distil_corrected_weight=30"),
+     r"train.distil_corrected_weight=30.0: weighs the states a correcting teacher corrected: it needs "
+     r"train.distil_teacher=oracle_anchored"),
+    (("train.distil_teacher=pfm", "train.distil_corrected_weight=30"), r"train.distil_corrected_weight=30.0"),
+])
+def test_a_weight_of_the_corrected_states_without_a_correcting_teacher_or_out_of_range_is_refused(smoke, overrides,
+                                                                                                   message):
+    with pytest.raises(ConfigError, match=message):
+        smoke(*overrides)
 
 
 def test_expert_iteration_distils_each_iterations_deployed_policy_and_keeps_the_validated_best(root, smoke,

@@ -46,6 +46,7 @@ TRAIN_CELLS = ("default", "table1", "table1_v1")
 #: the distillation's limits (train.distil_*): enough for any use measured (4 rounds of 500 episodes, 10 epochs), not
 #: a run of days by a typo
 MAX_DISTIL_ROUNDS, MAX_DISTIL_EPISODES, MAX_DISTIL_EPOCHS, MAX_DISTIL_ITERATIONS = 100, 100_000, 1000, 20
+MAX_CORRECTED_WEIGHT = 1000.0  # train.distil_corrected_weight: corrections of 0.1% of the labels then weigh as the rest
 DISTIL_LOSSES = ("mse", "direction")
 
 
@@ -221,6 +222,9 @@ class TrainConfig:
     # with its _target_ (e.g. the oracle, which plans on the true simulator: privileged, while the actor it teaches
     # plays from what it senses)
     distil_teacher: Any = "deployed"
+    # the weight in the actor's fit of a state a correcting teacher (oracle_anchored) corrected, the other states'
+    # being 1: the corrections are about 1% of its labels. In [1, 1000]; 1: every label alike
+    distil_corrected_weight: float = 1.0
     # expert iteration (beyond the paper): the distillation run this many times, each one's teacher the deployed
     # policy of the model the one before distilled (the scaffold improving the improved actor); with more than one,
     # every iteration's actor alone plays the validation's bank (train.select_episodes a cell of select_cells, on
@@ -261,6 +265,14 @@ class TrainConfig:
         checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
         if self.distil_teacher != "deployed":
             self.teacher_planner()
+        checks.number("train.distil_corrected_weight", self.distil_corrected_weight, low=1.0,
+                      high=MAX_CORRECTED_WEIGHT)
+        if self.distil_corrected_weight != 1.0:
+            checks.require(self.distil_teacher != "deployed" and getattr(self.teacher_planner(), "corrects_actor",
+                                                                          False),
+                           "train.distil_corrected_weight", self.distil_corrected_weight,
+                           "weighs the states a correcting teacher corrected: it needs "
+                           "train.distil_teacher=oracle_anchored (else 1)")
         checks.integer("train.distil_iterations", self.distil_iterations, low=1, high=MAX_DISTIL_ITERATIONS)
         if self.distil_iterations > 1:
             checks.require(self.distil_rounds > 0 and self.distil_teacher == "deployed", "train.distil_iterations",

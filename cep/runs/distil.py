@@ -43,11 +43,15 @@ class Labeller:
         self.teacher, self.student, self.play_teacher = teacher, student, play_teacher
         self.observations: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
+        #: a correcting teacher's flags of the labels it corrected (its act's second value); None for any other
+        self.corrected: list[np.ndarray] | None = [] if getattr(teacher, "corrected", None) is not None else None
 
     def act(self, obs, envs):
-        label, _ = self.teacher.act(obs, envs)
+        label, info = self.teacher.act(obs, envs)
         self.observations.append(obs.copy())
         self.labels.append(label)
+        if self.corrected is not None:
+            self.corrected.append(np.asarray(info, dtype=bool))
         return (label if self.play_teacher else deterministic_actions(self.student, obs)), None
 
 
@@ -73,6 +77,17 @@ def action_loss(pred, target, kind: str):
     direction = pred / pred_norm.clamp_min(1e-6) - target / target_norm.clamp_min(1e-6)
     speed = torch.clamp(pred_norm, max=1.0) - torch.clamp(target_norm, max=1.0)
     return (direction ** 2).sum(1) + (speed ** 2).sum(1)
+
+
+def state_weights(corrected: list, weight: float, device):
+    """Each label's weight in the fit (``train.distil_corrected_weight``): ``weight`` where a correcting teacher
+    corrected it, 1 elsewhere; None (a plain mean) for a weight of 1 (the config allows no other weight for a teacher
+    that does not correct)."""
+    import torch
+
+    if weight == 1.0:
+        return None
+    return torch.as_tensor(np.where(np.concatenate(corrected), weight, 1.0), dtype=torch.float32, device=device)
 
 
 def planner_teacher(planner, teacher):
@@ -101,10 +116,11 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     draw = np.random.default_rng(cfg.seed)  # each episode's cell
     batches = torch.Generator().manual_seed(cfg.seed)  # the fit's batches
     optimizer = torch.optim.Adam([*actor.latent_pi.parameters(), *actor.mu.parameters()], lr=train.distil_lr)
-    observations, labels, next_seed, rounds, walls = [], [], train.distil_seed, [], []
+    observations, labels, corrected, next_seed, rounds, walls = [], [], [], train.distil_seed, [], []
     for done in completed_rounds(progress):
         observations.append(done.observations)
         labels.append(done.labels)
+        corrected.append(done.corrected)
         next_seed, rounds, walls = done.restore(actor, optimizer, draw, batches)
 
     def fit_error(x, y) -> float:
@@ -123,14 +139,17 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
                 next_seed += n
         observations.append(np.concatenate(labeller.observations))
         labels.append(np.concatenate(labeller.labels))
+        corrected.append(None if labeller.corrected is None else np.concatenate(labeller.corrected))
         x = torch.as_tensor(np.concatenate(observations), device=student.device)
         y = torch.as_tensor(policy.scale_action(np.concatenate(labels)), dtype=torch.float32, device=student.device)
+        weight = state_weights(corrected, train.distil_corrected_weight, student.device)
         before = fit_error(x, y)
         for _ in range(train.distil_epochs):
             order = torch.randperm(len(x), generator=batches).to(student.device)
             for first in range(0, len(x), cfg.agent.sac.batch_size):
                 idx = order[first:first + cfg.agent.sac.batch_size]
-                loss = action_loss(actor_mean(actor, x[idx]), y[idx], train.distil_loss).mean()
+                loss = action_loss(actor_mean(actor, x[idx]), y[idx], train.distil_loss)
+                loss = loss.mean() if weight is None else (loss * weight[idx]).mean()
                 optimizer.zero_grad()
                 loss.backward()
                 optimizer.step()
@@ -139,8 +158,8 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
             rounds[-1]["corrected"] = teacher_policy.corrected - corrected_before
         walls.append(round(time.perf_counter() - round_start, 2))
         if progress is not None:
-            Round(round_, observations[-1], labels[-1]).seal(progress, actor, optimizer, draw, batches, next_seed,
-                                                              rounds, walls)
+            Round(round_, observations[-1], labels[-1], corrected[-1]).seal(progress, actor, optimizer, draw,
+                                                                             batches, next_seed, rounds, walls)
             log.info("distillation: round %d of %d sealed (%d labelled states)", round_ + 1, train.distil_rounds,
                      len(x))
     corrected = [r["corrected"] for r in rounds if "corrected" in r]
@@ -157,8 +176,10 @@ class Round:
 
     LABELS, STATE = "labels.npz", "state.pt"
 
-    def __init__(self, index: int, observations: np.ndarray, labels: np.ndarray, folder: Path | None = None):
+    def __init__(self, index: int, observations: np.ndarray, labels: np.ndarray, corrected: np.ndarray | None = None,
+                 folder: Path | None = None):
         self.index, self.observations, self.labels, self.folder = index, observations, labels, folder
+        self.corrected = corrected  # a correcting teacher's flags of its corrected labels; None for any other
 
     def seal(self, progress: Path, actor, optimizer, draw, batches, next_seed: int, rounds: list[dict],
              walls: list[float]) -> Path:
@@ -169,7 +190,8 @@ class Round:
         if tmp.exists():
             shutil.rmtree(tmp)
         tmp.mkdir()
-        np.savez(tmp / self.LABELS, observations=self.observations, labels=self.labels)
+        flags = {} if self.corrected is None else {"corrected": self.corrected}
+        np.savez(tmp / self.LABELS, observations=self.observations, labels=self.labels, **flags)
         torch.save({"latent_pi": actor.latent_pi.state_dict(), "mu": actor.mu.state_dict(),
                     "optimizer": optimizer.state_dict(), "draw": draw.bit_generator.state,
                     "batches": batches.get_state(), "next_seed": next_seed, "rounds": rounds, "walls": walls},
@@ -201,5 +223,6 @@ def completed_rounds(progress: Path | None) -> list[Round]:
         except BrokenFolder:
             break
         with np.load(folder / Round.LABELS) as saved:
-            out.append(Round(len(out), saved["observations"], saved["labels"], folder))
+            out.append(Round(len(out), saved["observations"], saved["labels"],
+                             saved["corrected"] if "corrected" in saved.files else None, folder))
     return out

@@ -17,16 +17,17 @@ same seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the
 ``mixture_v1`` (trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and
 ``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one before, the
 validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
-(``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it
-senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
-actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
-``oracle_anchored_2``, the same again from oracle_anchored's actor. A learned row plays its actor alone unless it says
-deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the
-reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed,
-strategy, cell) is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the
-moment they are played, so a re-run plays only what that file lacks. Each learned row is paired with the best
-deployable planner of its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the
-share of the gap between that planner and the oracle's largest budget it closes.
+(``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it senses);
+and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own actions,
+corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
+``oracle_anchored_2``, the same again from oracle_anchored's actor; ``oracle_weighted``, oracle_anchored with the
+corrected states weighing more in the fit (``train.distil_corrected_weight``). A learned row plays its actor alone
+unless it says deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models),
+then the reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row,
+seed, strategy, cell) is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the
+moment they are played, so a re-run plays only what that file lacks. Each learned row is paired with the best deployable
+planner of its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap
+between that planner and the oracle's largest budget it closes.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ LEARNED = {
     "oracle_distil": ("oracle_distil", "actor"),
     "oracle_anchored": ("oracle_anchored", "actor"),
     "oracle_anchored_2": ("oracle_anchored_2", "actor"),
+    "oracle_weighted": ("oracle_weighted", "actor"),
 }
 #: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
 SCREENED = ("mixture_motion", "mixture_v1")
@@ -84,7 +86,9 @@ DAGGER_ON_THE_V1_CELLS = ["train.distil_rounds=3", "train.distil_episodes=200", 
 ANCHORED = ["train.distil_teacher=oracle_anchored", *DAGGER_ON_THE_V1_CELLS]
 DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20", *DAGGER_ON_THE_V1_CELLS]),
              "oracle_anchored": ("mixture_iterated", ANCHORED),
-             "oracle_anchored_2": ("oracle_anchored", ANCHORED)}  # the oracle correcting the corrected actor
+             "oracle_anchored_2": ("oracle_anchored", ANCHORED),  # the oracle correcting the corrected actor
+             # oracle_anchored with its corrections (about 1% of the labels) weighing 30 labels each in the fit
+             "oracle_weighted": ("mixture_iterated", [*ANCHORED, "train.distil_corrected_weight=30"])}
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but ``learned`` (a template that needs a model path; strongest is its trained one)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")

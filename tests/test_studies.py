@@ -2,6 +2,7 @@
 partial results read; and the study scripts that use them."""
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -229,26 +230,33 @@ def test_the_benchmark_tables_every_cell_a_column_was_played_in_with_each_verdic
     assert benchmark.per_cell_table(found, "guard") == []  # one cell: the target's table says it all
 
 
-def test_learn_back_chooses_the_strongest_pursuers_on_the_tuning_bank_and_reports_the_test_banks_matrix(tmp_path,
-                                                                                                       study):
+def _learn_back(study, tmp_path, seeds):
+    """learn_back with made-up pursuers of 2 generations a seed and made-up outcomes of 4 episodes per (bank, seed,
+    evader, opponent), the same for every seed: on the test bank pursuers 2 hold every evader more, on the tuning
+    bank pursuers 1 do."""
     learn_back = study("learn_back")
-    args = learn_back.argparse.Namespace(episodes=4, seeds=[1], generations=2, work=tmp_path / "work",
+    args = learn_back.argparse.Namespace(episodes=4, seeds=seeds, generations=2, work=tmp_path / "work",
                                          out=tmp_path / "out")
-    for g in (1, 2):
-        folder = learn_back.pursuers_run(args, 1, g)
-        folder.mkdir(parents=True)
-        (folder / "model.zip").write_bytes(f"pursuers {g}".encode())
-        (folder / "config.yaml").write_text(f"learn:\n  evader_model: {learn_back.ROOT}/outputs/evader\n")
-    # escapes of 4 episodes per (bank, evader, opponent): on the test bank pursuers 2 hold every evader more, on the
-    # tuning bank pursuers 1 do
     test = {"intercept": [1, 1, 1, 0], "g1": [1, 1, 0, 0], "g2": [1, 0, 0, 0]}
     tuning = {"intercept": [1, 1, 1, 1], "g1": [1, 0, 0, 0], "g2": [1, 1, 1, 0]}
     outcomes = {}
-    for bank, table in (("test", test), ("tuning", tuning)):
-        for g in range(3):
-            for name, flags in table.items():
-                outcomes[learn_back.outcome_key(bank, 1, g, name)] = {"episodes": 4, "escaped": bits(
-                    [bool(f) for f in flags])}
+    for seed in seeds:
+        for g in (1, 2):
+            folder = learn_back.pursuers_run(args, seed, g)
+            folder.mkdir(parents=True)
+            (folder / "model.zip").write_bytes(f"pursuers {seed} {g}".encode())
+            (folder / "config.yaml").write_text(f"learn:\n  evader_model: {learn_back.ROOT}/outputs/evader\n")
+        for bank, table in (("test", test), ("tuning", tuning)):
+            for g in range(3):
+                for name, flags in table.items():
+                    outcomes[learn_back.outcome_key(bank, seed, g, name)] = {"episodes": 4, "escaped": bits(
+                        [bool(f) for f in flags])}
+    return learn_back, args, outcomes
+
+
+def test_learn_back_chooses_the_strongest_pursuers_on_the_tuning_bank_and_reports_the_test_banks_matrix(tmp_path,
+                                                                                                       study):
+    learn_back, args, outcomes = _learn_back(study, tmp_path, [1])
     assert "1/evader_g0/g1" in outcomes and "tuning/1/evader_g0/g1" in outcomes
     summary = learn_back.report(args, outcomes)
     assert summary["strongest"] == {"seed": 1, "generation": 1, "mean_escape_tuning": 25.0, "mean_escape": 50.0}
@@ -256,7 +264,28 @@ def test_learn_back_chooses_the_strongest_pursuers_on_the_tuning_bank_and_report
     assert summary["seeds"]["1"]["matrix"]["evader_g2"] == {"intercept": 75.0, "g1": 50.0, "g2": 25.0}
     first = summary["seeds"]["1"]["generations"][0]  # evader 0: 75% against the interceptors, 50% against pursuers 1
     assert (first["generation"], first["pursuers_drop"], first["evader_gain"]) == (1, 25.0, 0.0)
-    assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 1"
+    assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 1 1"
     assert (args.out / "strongest" / "config.yaml").read_text() == "learn:\n  evader_model: outputs/evader\n"
     assert "seed 1, generation 1, 25% mean escape there (50% on the test bank)" in (
         args.out / "learn_back.md").read_text()
+
+
+def test_learn_back_breaks_a_tie_between_seeds_by_the_lower_seed_as_a_number(tmp_path, study):
+    learn_back, args, outcomes = _learn_back(study, tmp_path, [10, 2])  # as strings, "10" < "2"
+    assert learn_back.report(args, outcomes)["strongest"]["seed"] == 2
+    assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 2 1"
+
+
+def test_learn_back_reports_again_without_the_runs_only_where_its_committed_copy_is_the_choice(tmp_path, study):
+    learn_back, args, outcomes = _learn_back(study, tmp_path, [1])
+    learn_back.report(args, outcomes)
+    shutil.rmtree(args.work)  # another machine: the pursuers' runs are gone, the committed results are not
+    learn_back.report(args, outcomes)
+    assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 1 1"
+    tuning_g2 = learn_back.outcome_key("tuning", 1, 0, "g2")
+    outcomes[tuning_g2] = {"episodes": 4, "escaped": bits([False] * 4)}  # now pursuers 2 are the least escaped
+    for g in (1, 2):
+        outcomes[learn_back.outcome_key("tuning", 1, g, "g2")] = outcomes[tuning_g2]
+    with pytest.raises(SystemExit, match=r"learn_back: the strongest pursuers \(seed 1, generation 2\) are not on "
+                                         r"this machine .*pursuers_g2/model.zip\): train them"):
+        learn_back.report(args, outcomes)

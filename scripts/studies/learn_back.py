@@ -148,6 +148,12 @@ def evaluate(args, seed: int, outcomes: dict, path: Path) -> None:
                 print(f"{key}: {100 * sum(escaped) / len(escaped):.1f}%", flush=True)
 
 
+def same_choice(previous: Path, strongest: dict) -> bool:
+    """Whether the report already written chose the same (seed, generation): its committed copy is theirs."""
+    chosen = json.loads(previous.read_text()).get("strongest", {}) if previous.is_file() else {}
+    return (chosen.get("seed"), chosen.get("generation")) == (strongest["seed"], strongest["generation"])
+
+
 def report(args, outcomes: dict) -> dict:
     def escapes(seed, g, name, bank="test"):
         found = outcomes.get(outcome_key(bank, seed, g, name))
@@ -188,18 +194,23 @@ def report(args, outcomes: dict) -> dict:
             entry["strongest_mean_escape"] = round(sum(test) / len(test), 2) if None not in test else None
             entry["tuning_mean_escape"] = {n: round(m, 2) for n, m in means.items()}
         summary["seeds"][str(seed)] = entry
-    best = [(e["strongest_mean_escape_tuning"], seed, e["strongest"]) for seed, e in summary["seeds"].items()
-            if "strongest" in e]
+    # ties broken by the lower seed, then the earlier generation, as numbers (not as the strings "10" < "2")
+    best = [(e["strongest_mean_escape_tuning"], int(seed), int(e["strongest"][1:]))
+            for seed, e in summary["seeds"].items() if "strongest" in e]
     if best:
-        _, seed, name = min(best)
-        summary["strongest"] = {"seed": int(seed), "generation": int(name[1:]), "mean_escape_tuning": min(best)[0],
-                                "mean_escape": summary["seeds"][seed]["strongest_mean_escape"]}
-        source = pursuers_run(args, int(seed), int(name[1:]))
-        strongest = args.out / "strongest"
-        strongest.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source / "model.zip", strongest / "model.zip")
-        # the run's config, its paths relative to the repository (no machine's paths in results/)
-        (strongest / "config.yaml").write_text((source / "config.yaml").read_text().replace(f"{ROOT}/", ""))
+        mean, seed, generation = min(best)
+        summary["strongest"] = {"seed": seed, "generation": generation, "mean_escape_tuning": mean,
+                                "mean_escape": summary["seeds"][str(seed)]["strongest_mean_escape"]}
+        source, strongest = pursuers_run(args, seed, generation), args.out / "strongest"
+        if (source / "model.zip").is_file():
+            strongest.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source / "model.zip", strongest / "model.zip")
+            # the run's config, its paths relative to the repository (no machine's paths in results/)
+            (strongest / "config.yaml").write_text((source / "config.yaml").read_text().replace(f"{ROOT}/", ""))
+        elif not same_choice(args.out / "learn_back.json", summary["strongest"]) or not (
+                strongest / "model.zip").is_file():  # the committed copy is another generation's, or none
+            raise SystemExit(f"learn_back: the strongest pursuers (seed {seed}, generation {generation}) are not "
+                             f"on this machine ({source / 'model.zip'}): train them (without --report-only)")
     args.out.mkdir(parents=True, exist_ok=True)
     write_json(summary, args.out / "learn_back.json")
     heads = ["seed", "evader", "intercept", *(f"pursuers {g}" for g in range(1, args.generations + 1))]
@@ -221,7 +232,7 @@ def report(args, outcomes: dict) -> dict:
                                          for g in range(1, args.generations + 1))]
                                    for s, e in summary["seeds"].items()]), "",
                   f"Strongest pursuers (the least escaped on average over every evader, on the tuning bank): seed "
-                  f"{seed}, generation {name[1:]}, {choice['mean_escape_tuning']:g}% mean escape there "
+                  f"{seed}, generation {generation}, {choice['mean_escape_tuning']:g}% mean escape there "
                   + ("" if choice["mean_escape"] is None else f"({choice['mean_escape']:g}% on the test bank)")
                   + "; `pursuit=strongest` plays them."]
     (args.out / "learn_back.md").write_text("\n".join(lines) + "\n")

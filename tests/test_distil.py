@@ -117,7 +117,7 @@ def test_the_direction_loss_keeps_the_speed_that_the_squared_error_averages_away
      r"train.distil_seed=999800: the distillation's episodes \(reset seeds train.distil_seed \+ k, k < 500: "
      r"\[999800, 1000300\)\) overlaps the evaluation bank .*train.distil_seed must be <= 999500 or >= 1001000"),
     (("train.distil_teacher=nope",),
-     r"train.distil_teacher='nope': must be one of noisy, oracle, oracle_20, oracle_anchored, pfm"),
+     r"train.distil_teacher='nope': must be one of noisy, oracle, oracle_20, oracle_anchored, oracle_anchored_40, pfm"),
     (("train.distil_teacher=3",), r"train.distil_teacher=3: must be deployed, a conf/planner/ option or a mapping"),
     (("train.distil_rounds=2", "train.distil_episodes=10", "train.distil_seed=4294967280"),
      r"train.distil_seed=4294967280: must be an integer in \[0, 4294967276\]"),

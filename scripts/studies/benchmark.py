@@ -10,24 +10,25 @@ results/benchmark/.
         --strategies intercept                                  # choosing between methods: the tuning bank
 
 Rows: PFM and the heading search (deployable planners); the oracle at its budgets (read from results/oracle/, never
-played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and
-IAC trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that
-learn beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the
-same seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and
-``mixture_v1`` (trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and
-``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one before, the
-validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20
-(``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it senses);
-and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own actions,
-corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
-``oracle_anchored_2``, the same again from oracle_anchored's actor; ``oracle_weighted``, oracle_anchored with the
-corrected states weighing more in the fit (``train.distil_corrected_weight``). A learned row plays its actor alone
-unless it says deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models),
-then the reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row,
-seed, strategy, cell) is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the
-moment they are played, so a re-run plays only what that file lacks. Each learned row is paired with the best deployable
-planner of its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap
-between that planner and the oracle's largest budget it closes.
+played here: its own study plays it, on the first episodes of the same banks); SR2L deployed and its actor alone and IAC
+trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
+beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
+seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and ``mixture_v1``
+(trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and ``mixture_iterated`` (expert
+iteration: five distillations, each taught by the deployed policy of the one before, the validated best kept); and
+``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20 (``scripts/distil.py``,
+``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it senses); and
+``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own actions, corrected
+only where its own rollout on the true simulator is caught and a held heading's is not), and ``oracle_anchored_2``, the
+same again from oracle_anchored's actor; ``oracle_weighted``, oracle_anchored with the corrected states weighing more in
+the fit (``train.distil_corrected_weight``), ``oracle_anchored_1000``, with 1000 episodes a round, and
+``oracle_anchored_40``, its oracle looking 40 steps ahead. A learned row plays its actor alone unless it says deployed.
+A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the reproduction's
+folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell) is
+1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the moment they are played,
+so a re-run plays only what that file lacks. Each learned row is paired with the best deployable planner of its column
+and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap between that planner
+and the oracle's largest budget it closes.
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ LEARNED = {
     "oracle_anchored": ("oracle_anchored", "actor"),
     "oracle_anchored_2": ("oracle_anchored_2", "actor"),
     "oracle_weighted": ("oracle_weighted", "actor"),
+    "oracle_anchored_1000": ("oracle_anchored_1000", "actor"),
+    "oracle_anchored_40": ("oracle_anchored_40", "actor"),
 }
 #: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
 SCREENED = ("mixture_motion", "mixture_v1")
@@ -88,7 +91,12 @@ DISTILLED = {"oracle_distil": ("actor_alone", ["train.distil_teacher=oracle_20",
              "oracle_anchored": ("mixture_iterated", ANCHORED),
              "oracle_anchored_2": ("oracle_anchored", ANCHORED),  # the oracle correcting the corrected actor
              # oracle_anchored with its corrections (about 1% of the labels) weighing 30 labels each in the fit
-             "oracle_weighted": ("mixture_iterated", [*ANCHORED, "train.distil_corrected_weight=30"])}
+             "oracle_weighted": ("mixture_iterated", [*ANCHORED, "train.distil_corrected_weight=30"]),
+             # oracle_anchored with 1000 episodes a round, not 200: five times the states it corrects
+             "oracle_anchored_1000": ("mixture_iterated", [*ANCHORED, "train.distil_episodes=1000"]),
+             # oracle_anchored looking 40 steps ahead, not 20 (conf/planner/oracle_anchored_40.yaml)
+             "oracle_anchored_40": ("mixture_iterated", ["train.distil_teacher=oracle_anchored_40",
+                                                         *DAGGER_ON_THE_V1_CELLS])}
 ORACLE = ROOT / "results" / "oracle" / "oracle.json"
 #: every strategy of conf/pursuit/ but ``learned`` (a template that needs a model path; strongest is its trained one)
 STRATEGIES = tuple(s for s in group_options("pursuit") if s != "learned")

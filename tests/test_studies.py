@@ -200,7 +200,8 @@ def test_the_benchmark_trains_what_is_missing_after_the_actor_alone_run_it_start
 
 def test_the_benchmark_pairs_each_method_with_the_run_it_starts_from(tmp_path, study):
     benchmark = study("benchmark")
-    args = benchmark.argparse.Namespace(bank="tuning", episodes=4, seeds=[0], out=tmp_path, work=tmp_path / "work",
+    # --seeds chose seed 2 to play: the report still covers seed 0's recorded outcomes
+    args = benchmark.argparse.Namespace(bank="tuning", episodes=4, seeds=[2], out=tmp_path, work=tmp_path / "work",
                                         reuse=tmp_path / "reuse")
     target = ("intercept", (1.0, 1.0, 50))
     played = {"pfm": [0, 0, 1, 1], "mixture": [0, 0, 0, 1], "mixture_iterated": [1, 1, 1, 1]}
@@ -289,3 +290,15 @@ def test_learn_back_reports_again_without_the_runs_only_where_its_committed_copy
     with pytest.raises(SystemExit, match=r"learn_back: the strongest pursuers \(seed 1, generation 2\) are not on "
                                          r"this machine .*pursuers_g2/model.zip\): train them"):
         learn_back.report(args, outcomes)
+
+
+def test_the_benchmark_names_the_runs_of_another_machine_it_recorded_and_this_machines_own(tmp_path, study):
+    benchmark = study("benchmark")
+    args = benchmark.argparse.Namespace(seeds=[0, 1], work=tmp_path / "work", reuse=tmp_path / "reuse")
+    before = {"mixture": {"0": "outputs/benchmark/runs/mixture_seed0", "1": "outputs/benchmark/runs/mixture_seed1"}}
+    here = tmp_path / "work" / "runs" / "mixture_seed1"
+    here.mkdir(parents=True)
+    (here / "model.zip").write_bytes(b"a model")
+    assert benchmark.trained_runs(args, before)["mixture"] == {  # a run outside the repository: its folder's name
+        "0": "outputs/benchmark/runs/mixture_seed0", "1": "mixture_seed1"}
+    assert "finetune" not in benchmark.trained_runs(args, before)  # neither here nor recorded

@@ -261,8 +261,15 @@ def oracle_ceiling() -> dict:
     return found
 
 
+def recorded_seeds(args, outcomes: dict) -> list[int]:
+    """The training seeds of --seeds and of every learned row's outcome recorded: a report covers them all, whatever
+    seeds --seeds chose to play."""
+    return sorted(set(args.seeds) | {int(name.split("/")[1]) for name in outcomes if name.split("/")[1] != "-"})
+
+
 def report(args, outcomes: dict) -> dict:
     """results/benchmark/benchmark.json and benchmark.md from every outcome played so far."""
+    args = argparse.Namespace(**{**vars(args), "seeds": recorded_seeds(args, outcomes)})
     ceiling, cells_out = oracle_ceiling() if args.bank == "test" else {}, []  # the oracle played the test bank
 
     def escapes(k: str) -> list[bool] | None:
@@ -297,11 +304,12 @@ def report(args, outcomes: dict) -> dict:
                         entry["gap_closed"] = round((pct - best_pct) / gap, 3) if gap > 0 else None
                     cells_out.append(entry)
     args.out.mkdir(parents=True, exist_ok=True)
+    path = args.out / "benchmark.json"
     summary = {"bank": args.bank, "episodes": args.episodes, "target": {"strategy": TARGET[0], "cell": TARGET[1],
                                                                      "escape_pct": 85.0}, "cells": cells_out,
-               "runs": trained_runs(args)}
+               "runs": trained_runs(args, json.loads(path.read_text()).get("runs", {}) if path.is_file() else {})}
     summary["against_base"] = against_base(args, escapes)
-    write_json(summary, args.out / "benchmark.json")
+    write_json(summary, path)
     (args.out / "benchmark.md").write_text(markdown_report(args, cells_out, ceiling) + base_table(
         summary["against_base"]))
     return summary
@@ -341,8 +349,10 @@ def default_rows(bank: str) -> list[str]:
     return [row for row in [*PLANNERS, *LEARNED] if bank == "tuning" or row not in SCREENED]
 
 
-def trained_runs(args) -> dict:
-    """Each learned row's run folder per seed, for the seeds whose run has a model (relative to the repository)."""
+def trained_runs(args, before: dict) -> dict:
+    """Each learned row's run folder per seed (relative to the repository): those with a model on this machine, and
+    those ``before`` (the report written before) names that are not here (outputs/ is this machine's: a run trained
+    elsewhere played what outcomes.json records of it)."""
     found = {}
     for row in LEARNED:
         for seed in args.seeds:
@@ -350,6 +360,8 @@ def trained_runs(args) -> dict:
             if (folder / "model.zip").is_file():
                 name = str(folder.relative_to(ROOT)) if folder.is_relative_to(ROOT) else folder.name
                 found.setdefault(row, {})[str(seed)] = name
+            elif str(seed) in before.get(row, {}):
+                found.setdefault(row, {})[str(seed)] = before[row][str(seed)]
     return found
 
 

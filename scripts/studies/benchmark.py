@@ -14,21 +14,21 @@ played here: its own study plays it, on the first episodes of the same banks); S
 trained the paper's 1000 episodes (the reproduction's runs); ``study/actor_alone``'s actor; and the methods that learn
 beyond the scaffold, each ``experiment=study/<name>``: ``finetune`` (SAC alone from the actor_alone run of the same
 seed), ``jump_start``, ``mixture`` and its variants ``mixture_motion`` (the echoes' motion observed) and ``mixture_v1``
-(trained on the V' = 1 cells only; both screened out on the tuning bank, SCREENED) and ``mixture_iterated`` (expert
-iteration: five distillations, each taught by the deployed policy of the one before, the validated best kept); and
-``oracle_distil``, the actor_alone run's actor taught again by the oracle at budget 20 (``scripts/distil.py``,
-``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what it senses); and
-``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own actions, corrected
-only where its own rollout on the true simulator is caught and a held heading's is not), and ``oracle_anchored_2``, the
-same again from oracle_anchored's actor; ``oracle_weighted``, oracle_anchored with the corrected states weighing more in
-the fit (``train.distil_corrected_weight``), ``oracle_anchored_1000``, with 1000 episodes a round, and
-``oracle_anchored_40``, its oracle looking 40 steps ahead. A learned row plays its actor alone unless it says deployed.
-A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models), then the reproduction's
-folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row, seed, strategy, cell) is
-1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the moment they are played,
-so a re-run plays only what that file lacks. Each learned row is paired with the best deployable planner of its column
-and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap between that planner
-and the oracle's largest budget it closes.
+(trained on the V' = 1 cells only; both screened out on the tuning bank, as were oracle_weighted and oracle_anchored_40:
+SCREENED) and ``mixture_iterated`` (expert iteration: five distillations, each taught by the deployed policy of the one
+before, the validated best kept); and ``oracle_distil``, the actor_alone run's actor taught again by the oracle at
+budget 20 (``scripts/distil.py``, ``train.distil_teacher=oracle_20``: privileged labels, an actor that plays from what
+it senses); and ``oracle_anchored``, the mixture_iterated run's actor taught again by the anchored oracle (its own
+actions, corrected only where its own rollout on the true simulator is caught and a held heading's is not), and
+``oracle_anchored_2``, the same again from oracle_anchored's actor; ``oracle_weighted``, oracle_anchored with the
+corrected states weighing more in the fit (``train.distil_corrected_weight``), ``oracle_anchored_1000``, with 1000
+episodes a round, and ``oracle_anchored_40``, its oracle looking 40 steps ahead. A learned row plays its actor alone
+unless it says deployed. A run is found in --work/runs/<row>_seed<k>, then results/paper/models/ (the committed models),
+then the reproduction's folder (--reuse); a missing one of the study's own methods is trained (resumable). Every (row,
+seed, strategy, cell) is 1000 episodes (--episodes), their outcomes kept as bits in results/benchmark/outcomes.json the
+moment they are played, so a re-run plays only what that file lacks. Each learned row is paired with the best deployable
+planner of its column and cell on the same episodes (McNemar's exact test, p < 0.05), and scored by the share of the gap
+between that planner and the oracle's largest budget it closes.
 """
 
 from __future__ import annotations
@@ -75,7 +75,7 @@ LEARNED = {
     "oracle_anchored_40": ("oracle_anchored_40", "actor"),
 }
 #: variants chosen against on the tuning bank (results/benchmark/tuning/): test-bank rows only where --rows names them
-SCREENED = ("mixture_motion", "mixture_v1")
+SCREENED = ("mixture_motion", "mixture_v1", "oracle_weighted", "oracle_anchored_40")
 #: the study's own trainings: run name -> the experiment; finetune starts from the actor_alone run of its seed
 METHODS = {"actor_alone": "study/actor_alone", "finetune": "study/finetune", "jump_start": "study/jump_start",
            "mixture": "study/mixture", "mixture_motion": "study/mixture_motion", "mixture_v1": "study/mixture_v1",

@@ -7,9 +7,10 @@ say, which sees the true simulator while the actor it teaches sees what the evad
 each later round the actor alone (deterministic), and every visited state is labelled with the teacher's action there,
 so the labels cover the states the actor reaches by itself (DAgger, Ross et al. 2011). After each round the actor's
 deterministic action tanh(mu(s)) is fitted to all labels so far (``train.distil_loss``, :func:`action_loss`; Adam,
-``train.distil_epochs`` passes in batches of ``agent.sac.batch_size``). The episodes play the training cells
-(``train.cells``) on a seed bank of their own (``train.distil_seed + k``), each episode's cell drawn with the run's
-seed. Only the actor's mean changes: its log-std, the critics, the scaffold and the replay buffer stay as trained.
+``train.distil_epochs`` passes in batches of ``agent.sac.batch_size``; the states a correcting teacher corrected weigh
+``train.distil_corrected_weight`` labels each). The episodes play the training cells (``train.cells``) on a seed
+bank of their own (``train.distil_seed + k``), each episode's cell drawn with the run's seed. Only the actor's mean
+changes: its log-std, the critics, the scaffold and the replay buffer stay as trained.
 """
 
 from __future__ import annotations

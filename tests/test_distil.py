@@ -219,17 +219,37 @@ def test_the_corrected_states_weigh_as_configured_and_a_resumed_weighted_fit_is_
     resumed = _model(weighted, 2, tmp_path)
     assert distil_deployed(resumed, teacher, weighted, progress=tmp_path / "rounds")["per_round"] == info["per_round"]
     assert _same(_state(resumed.policy.actor), _state(whole.policy.actor))
+    planned = smoke("pursuers=10", *DISTIL, "train.distil_rounds=1", "train.distil_teacher=pfm")
+    distil_deployed(_model(planned, 2, tmp_path), teacher, planned, progress=tmp_path / "pfm")  # a round, no flags
+    with pytest.raises(ConfigError, match=r"train.distil_corrected_weight=30.0: .*a round of this distillation holds "
+                                          r"no flags"):
+        distil_deployed(_model(weighted, 2, tmp_path), teacher, weighted, progress=tmp_path / "pfm")
+
+
+def test_a_correcting_teacher_that_flags_other_states_than_it_labels_is_refused(smoke, tmp_path):
+    class Miscounting:
+        corrects_actor = True
+
+        def act(self, obs, envs):
+            return np.zeros((len(obs), 2), dtype=np.float32), np.zeros(len(obs) + 1, dtype=bool)
+
+    cfg = smoke("pursuers=10")
+    labeller = Labeller(Miscounting(), _model(cfg, 2, tmp_path), play_teacher=True)
+    with pytest.raises(ValueError, match=r"flags each of the 3 states it is asked about: its act returned flags of "
+                                         r"shape \(4,\)"):
+        labeller.act(np.zeros((3, 5), dtype=np.float32), [None] * 3)
 
 
 @pytest.mark.parametrize("overrides, message", [
     (("train.distil_corrected_weight=0.5",), r"train.distil_corrected_weight=0.5: must be a finite number in "
                                               r"\[1, 1000\]"),
     (("train.distil_teacher=oracle_anchored", "train.distil_corrected_weight=1001"),
-     r"train.distil_corrected_weight=1001"),
+     r"train.distil_corrected_weight=1001.0: must be a finite number in \[1, 1000\]"),
     (("train.distil_rounds=1", "train.distil_corrected_weight=30"),
      r"train.distil_corrected_weight=30.0: weighs the states a correcting teacher corrected: it needs "
-     r"train.distil_teacher=oracle_anchored"),
-    (("train.distil_teacher=pfm", "train.distil_corrected_weight=30"), r"train.distil_corrected_weight=30.0"),
+     r"train.distil_teacher=oracle_anchored or oracle_anchored_40"),
+    (("train.distil_teacher=pfm", "train.distil_corrected_weight=30"),
+     r"train.distil_corrected_weight=30.0: weighs the states a correcting teacher corrected"),
 ])
 def test_a_weight_of_the_corrected_states_without_a_correcting_teacher_or_out_of_range_is_refused(smoke, overrides,
                                                                                                    message):

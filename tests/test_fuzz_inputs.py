@@ -125,7 +125,7 @@ GOOD = {
     "train.distil_lr": _float(1e-6, 1),
     "train.distil_seed": _int(0, 2**32 - 1),
     "train.distil_loss": st.sampled_from(["mse", "direction", "l1"]),
-    "train.distil_corrected_weight": _float(1, 50),
+    "train.distil_corrected_weight": st.sampled_from(["1", "1.0"]),  # any other needs a correcting teacher
     "eval.episodes": _int(1, 2000),
     "eval.seed": _int(0, 2**32 - 3000),
     "eval.batch": _int(1, 128),

@@ -283,6 +283,10 @@ def test_learn_back_reports_again_without_the_runs_only_where_its_committed_copy
     shutil.rmtree(args.work)  # another machine: the pursuers' runs are gone, the committed results are not
     learn_back.report(args, outcomes)
     assert (args.out / "strongest" / "model.zip").read_bytes() == b"pursuers 1 1"
+    (args.out / "strongest" / "model.zip").unlink()  # the choice is the committed one, but its copy is gone too
+    with pytest.raises(SystemExit, match=r"learn_back: the strongest pursuers \(seed 1, generation 1\) are not on"):
+        learn_back.report(args, outcomes)
+    (args.out / "strongest" / "model.zip").write_bytes(b"pursuers 1 1")
     tuning_g2 = learn_back.outcome_key("tuning", 1, 0, "g2")
     outcomes[tuning_g2] = {"episodes": 4, "escaped": bits([False] * 4)}  # now pursuers 2 are the least escaped
     for g in (1, 2):

@@ -222,8 +222,9 @@ class TrainConfig:
     # with its _target_ (e.g. the oracle, which plans on the true simulator: privileged, while the actor it teaches
     # plays from what it senses)
     distil_teacher: Any = "deployed"
-    # the weight in the actor's fit of a state a correcting teacher (oracle_anchored) corrected, the other states'
-    # being 1: the corrections are about 1% of its labels. In [1, 1000]; 1: every label alike
+    # the weight in the actor's fit of a state a correcting teacher (oracle_anchored*) corrected, the other states'
+    # being 1 (as if it were labelled that many times in its batch; the rounds' reported mse stay unweighted): the
+    # corrections are about 1% of its labels. In [1, 1000]; 1: every label alike
     distil_corrected_weight: float = 1.0
     # expert iteration (beyond the paper): the distillation run this many times, each one's teacher the deployed
     # policy of the model the one before distilled (the scaffold improving the improved actor); with more than one,
@@ -263,16 +264,13 @@ class TrainConfig:
         checks.integer("train.distil_epochs", self.distil_epochs, low=1, high=MAX_DISTIL_EPOCHS)
         checks.number("train.distil_lr", self.distil_lr, low=0.0, high=1.0, low_open=True)
         checks.choice("train.distil_loss", self.distil_loss, DISTIL_LOSSES)
-        if self.distil_teacher != "deployed":
-            self.teacher_planner()
+        teacher = None if self.distil_teacher == "deployed" else self.teacher_planner()
         checks.number("train.distil_corrected_weight", self.distil_corrected_weight, low=1.0,
                       high=MAX_CORRECTED_WEIGHT)
         if self.distil_corrected_weight != 1.0:
-            checks.require(self.distil_teacher != "deployed" and getattr(self.teacher_planner(), "corrects_actor",
-                                                                          False),
-                           "train.distil_corrected_weight", self.distil_corrected_weight,
-                           "weighs the states a correcting teacher corrected: it needs "
-                           "train.distil_teacher=oracle_anchored (else 1)")
+            checks.require(getattr(teacher, "corrects_actor", False), "train.distil_corrected_weight",
+                           self.distil_corrected_weight, "weighs the states a correcting teacher corrected: it needs "
+                           "train.distil_teacher=oracle_anchored or oracle_anchored_40 (else 1)")
         checks.integer("train.distil_iterations", self.distil_iterations, low=1, high=MAX_DISTIL_ITERATIONS)
         if self.distil_iterations > 1:
             checks.require(self.distil_rounds > 0 and self.distil_teacher == "deployed", "train.distil_iterations",

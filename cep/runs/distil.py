@@ -24,6 +24,7 @@ import numpy as np
 
 from cep.agents.policies import DeployedSR2L, PlannerPolicy, deterministic_actions
 from cep.runs.config import TrainRun
+from cep.runs.config_error import ConfigError
 from cep.runs.episodes import run_episodes, seed_bank
 from cep.runs.paper import cells_env_kwargs
 from cep.runs.records import BrokenFolder, read_manifest, seal_folder
@@ -45,14 +46,18 @@ class Labeller:
         self.observations: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
         #: a correcting teacher's flags of the labels it corrected (its act's second value); None for any other
-        self.corrected: list[np.ndarray] | None = [] if getattr(teacher, "corrected", None) is not None else None
+        self.corrected: list[np.ndarray] | None = [] if getattr(teacher, "corrects_actor", False) else None
 
     def act(self, obs, envs):
         label, info = self.teacher.act(obs, envs)
         self.observations.append(obs.copy())
         self.labels.append(label)
         if self.corrected is not None:
-            self.corrected.append(np.asarray(info, dtype=bool))
+            flags = np.asarray(info, dtype=bool)
+            if flags.shape != (len(obs),):
+                raise ValueError(f"a correcting teacher flags each of the {len(obs)} states it is asked about: "
+                                 f"its act returned flags of shape {flags.shape}")
+            self.corrected.append(flags)
         return (label if self.play_teacher else deterministic_actions(self.student, obs)), None
 
 
@@ -82,12 +87,15 @@ def action_loss(pred, target, kind: str):
 
 def state_weights(corrected: list, weight: float, device):
     """Each label's weight in the fit (``train.distil_corrected_weight``): ``weight`` where a correcting teacher
-    corrected it, 1 elsewhere; None (a plain mean) for a weight of 1 (the config allows no other weight for a teacher
-    that does not correct)."""
+    corrected it, 1 elsewhere (as if each were labelled ``weight`` times in its batch); None (a plain mean) for a
+    weight of 1. The config allows no other weight for a teacher that does not correct."""
     import torch
 
     if weight == 1.0:
         return None
+    if any(flags is None for flags in corrected):  # rounds sealed by a teacher that did not flag its corrections
+        raise ConfigError("train.distil_corrected_weight", weight, "weighs the states a correcting teacher flagged: "
+                          "a round of this distillation holds no flags (sealed by another teacher)")
     return torch.as_tensor(np.where(np.concatenate(corrected), weight, 1.0), dtype=torch.float32, device=device)
 
 
@@ -117,11 +125,11 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     draw = np.random.default_rng(cfg.seed)  # each episode's cell
     batches = torch.Generator().manual_seed(cfg.seed)  # the fit's batches
     optimizer = torch.optim.Adam([*actor.latent_pi.parameters(), *actor.mu.parameters()], lr=train.distil_lr)
-    observations, labels, corrected, next_seed, rounds, walls = [], [], [], train.distil_seed, [], []
+    observations, labels, flags, next_seed, rounds, walls = [], [], [], train.distil_seed, [], []
     for done in completed_rounds(progress):
         observations.append(done.observations)
         labels.append(done.labels)
-        corrected.append(done.corrected)
+        flags.append(done.corrected)
         next_seed, rounds, walls = done.restore(actor, optimizer, draw, batches)
 
     def fit_error(x, y) -> float:
@@ -131,7 +139,6 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
     for round_ in range(len(rounds), train.distil_rounds):
         round_start = time.perf_counter()
         labeller = Labeller(teacher_policy, student, play_teacher=round_ == 0)
-        corrected_before = getattr(teacher_policy, "corrected", None)
         drawn = draw.integers(0, len(cells), train.distil_episodes)
         for c, env_kwargs in enumerate(cells):  # one batch of envs per cell
             n = int((drawn == c).sum())
@@ -140,10 +147,10 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
                 next_seed += n
         observations.append(np.concatenate(labeller.observations))
         labels.append(np.concatenate(labeller.labels))
-        corrected.append(None if labeller.corrected is None else np.concatenate(labeller.corrected))
+        flags.append(None if labeller.corrected is None else np.concatenate(labeller.corrected))
         x = torch.as_tensor(np.concatenate(observations), device=student.device)
         y = torch.as_tensor(policy.scale_action(np.concatenate(labels)), dtype=torch.float32, device=student.device)
-        weight = state_weights(corrected, train.distil_corrected_weight, student.device)
+        weight = state_weights(flags, train.distil_corrected_weight, student.device)
         before = fit_error(x, y)
         for _ in range(train.distil_epochs):
             order = torch.randperm(len(x), generator=batches).to(student.device)
@@ -155,11 +162,11 @@ def distil_deployed(student, teacher, cfg: TrainRun, progress: Path | None = Non
                 loss.backward()
                 optimizer.step()
         rounds.append({"states": len(x), "mse_before": round(before, 6), "mse": round(fit_error(x, y), 6)})
-        if corrected_before is not None:  # a correcting teacher: the round's labels it corrected
-            rounds[-1]["corrected"] = teacher_policy.corrected - corrected_before
+        if flags[-1] is not None:  # a correcting teacher: the round's labels it corrected
+            rounds[-1]["corrected"] = int(flags[-1].sum())
         walls.append(round(time.perf_counter() - round_start, 2))
         if progress is not None:
-            Round(round_, observations[-1], labels[-1], corrected[-1]).seal(progress, actor, optimizer, draw,
+            Round(round_, observations[-1], labels[-1], flags[-1]).seal(progress, actor, optimizer, draw,
                                                                              batches, next_seed, rounds, walls)
             log.info("distillation: round %d of %d sealed (%d labelled states)", round_ + 1, train.distil_rounds,
                      len(x))

@@ -352,7 +352,7 @@ def default_rows(bank: str) -> list[str]:
 def trained_runs(args, before: dict) -> dict:
     """Each learned row's run folder per seed (relative to the repository): those with a model on this machine, and
     those ``before`` (the report written before) names that are not here (outputs/ is this machine's: a run trained
-    elsewhere played what outcomes.json records of it)."""
+    elsewhere played what outcomes.json records of it; a name stays as long as the report does, as the outcomes do)."""
     found = {}
     for row in LEARNED:
         for seed in args.seeds:

@@ -194,14 +194,15 @@ def report(args, outcomes: dict) -> dict:
             entry["strongest_mean_escape"] = round(sum(test) / len(test), 2) if None not in test else None
             entry["tuning_mean_escape"] = {n: round(m, 2) for n, m in means.items()}
         summary["seeds"][str(seed)] = entry
-    # ties broken by the lower seed, then the earlier generation, as numbers (not as the strings "10" < "2")
+    # each seed's strongest, the least escaped of them chosen; a tie goes to the lower seed as a number (not as the
+    # strings, where "10" < "2")
     best = [(e["strongest_mean_escape_tuning"], int(seed), int(e["strongest"][1:]))
             for seed, e in summary["seeds"].items() if "strongest" in e]
     if best:
-        mean, seed, generation = min(best)
-        summary["strongest"] = {"seed": seed, "generation": generation, "mean_escape_tuning": mean,
+        mean, seed, chosen = min(best)
+        summary["strongest"] = {"seed": seed, "generation": chosen, "mean_escape_tuning": mean,
                                 "mean_escape": summary["seeds"][str(seed)]["strongest_mean_escape"]}
-        source, strongest = pursuers_run(args, seed, generation), args.out / "strongest"
+        source, strongest = pursuers_run(args, seed, chosen), args.out / "strongest"
         if (source / "model.zip").is_file():
             strongest.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(source / "model.zip", strongest / "model.zip")
@@ -209,7 +210,7 @@ def report(args, outcomes: dict) -> dict:
             (strongest / "config.yaml").write_text((source / "config.yaml").read_text().replace(f"{ROOT}/", ""))
         elif not same_choice(args.out / "learn_back.json", summary["strongest"]) or not (
                 strongest / "model.zip").is_file():  # the committed copy is another generation's, or none
-            raise SystemExit(f"learn_back: the strongest pursuers (seed {seed}, generation {generation}) are not "
+            raise SystemExit(f"learn_back: the strongest pursuers (seed {seed}, generation {chosen}) are not "
                              f"on this machine ({source / 'model.zip'}): train them (without --report-only)")
     args.out.mkdir(parents=True, exist_ok=True)
     write_json(summary, args.out / "learn_back.json")
@@ -232,7 +233,7 @@ def report(args, outcomes: dict) -> dict:
                                          for g in range(1, args.generations + 1))]
                                    for s, e in summary["seeds"].items()]), "",
                   f"Strongest pursuers (the least escaped on average over every evader, on the tuning bank): seed "
-                  f"{seed}, generation {generation}, {choice['mean_escape_tuning']:g}% mean escape there "
+                  f"{seed}, generation {chosen}, {choice['mean_escape_tuning']:g}% mean escape there "
                   + ("" if choice["mean_escape"] is None else f"({choice['mean_escape']:g}% on the test bank)")
                   + "; `pursuit=strongest` plays them."]
     (args.out / "learn_back.md").write_text("\n".join(lines) + "\n")

@@ -149,6 +149,8 @@ class AnchoredPolicy:
     ``steps`` and ``corrected`` count the states asked about and those it corrected."""
 
     label = "oracle_anchored"
+    #: what the distillation recognises a correcting teacher's policy by: act's second value flags the corrected states
+    corrects_actor: ClassVar[bool] = True
 
     def __init__(self, oracle: AnchoredOracle, actions):
         self.oracle, self.actions = oracle, actions
